@@ -1,0 +1,79 @@
+"""The two calls most users need: ``plan`` and ``predict``."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from caplan.engine import IntervalCallback, run
+from caplan.errors import ScenarioError
+from caplan.field import occupied_at
+from caplan.limits import InputLimits
+from caplan.registry import Registry
+from caplan.result import Result
+from caplan.scenario import Scenario, load_scenario
+from caplan.world import World, compile_world
+
+__all__ = ["plan", "predict", "prepare"]
+
+PLANNERS = ("adaptive", "exact_time", "exact_length")
+
+
+def prepare(
+    scenario: Scenario | dict[str, Any],
+    *,
+    planner: str | None = None,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> World:
+    """Validate and compile a scenario (``planner`` overrides ``scenario.planner.name``)."""
+    model = load_scenario(scenario)
+    if planner is not None:
+        if planner not in PLANNERS:
+            raise ScenarioError(
+                f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}",
+                field="planner.name",
+                code="UNKNOWN_PLUGIN",
+            )
+        spec = model.planner.model_copy(update={"name": planner})
+        model = model.model_copy(update={"planner": spec})
+    return compile_world(model, registry, limits)
+
+
+def plan(
+    scenario: Scenario | dict[str, Any],
+    *,
+    planner: str | None = None,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+    timeout: float | None = None,
+    on_interval: IntervalCallback | None = None,
+) -> Result:
+    """Plan and simulate ``scenario``; ``result.model_dump(mode="json")`` is SPEC section 6.
+
+    ``timeout`` (seconds) bounds the planning; past it ``PlanningTimeout`` is raised.
+    ``on_interval`` is called with each interval as soon as it is planned.
+    """
+    deadline = None if timeout is None else time.monotonic() + timeout
+    world = prepare(scenario, planner=planner, registry=registry, limits=limits)
+    return run(world, deadline=deadline, on_interval=on_interval)
+
+
+def predict(
+    scenario: Scenario | dict[str, Any],
+    at: int,
+    *,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> npt.NDArray[np.bool_]:
+    """The occupancy map at time ``at``: bool ``(height, width)``, True = occupied.
+
+    It includes every obstacle of the scenario that exists by then, event obstacles too.
+    """
+    if isinstance(at, bool) or not isinstance(at, int | np.integer) or at < 0:
+        raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
+    world = prepare(scenario, registry=registry, limits=limits)
+    return occupied_at(world.true_field, int(at))

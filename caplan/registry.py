@@ -1,0 +1,240 @@
+"""Plugin discovery: entry points found, then loaded, then checked - one small step each.
+
+Built-in plugins come through the same entry points as anyone else's, so this path runs on every
+call. A plugin that fails to import or to validate never takes the program down: it is kept with
+its error, listed by ``caplan plugins`` and ``GET /v1/plugins``, and choosing it raises
+``BrokenPluginError`` naming the package and the reason.
+
+Operators choose what loads with three environment variables (or the same ``RegistryOptions``):
+``CAPLAN_PLUGINS_ALLOW`` and ``CAPLAN_PLUGINS_DENY`` - comma-separated distribution names
+(``caplan-wind``) or ``group:name`` pairs (``neighborhoods:wind``) - and
+``CAPLAN_DISABLE_PLUGIN_AUTOLOAD=1``, which loads caplan's own built-ins alone.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any, NamedTuple
+
+from pydantic import BaseModel, ValidationError
+
+from caplan.errors import BrokenPluginError, ScenarioError, UnknownPluginError, format_loc
+from caplan.plugin import API_VERSION, GROUPS, Plugin
+
+__all__ = [
+    "BUILTIN_DISTRIBUTION",
+    "LoadedPlugin",
+    "PluginEntry",
+    "Registry",
+    "RegistryOptions",
+    "default_registry",
+    "discover",
+    "short_group",
+]
+
+BUILTIN_DISTRIBUTION = "caplan"
+
+
+class PluginEntry(NamedTuple):
+    """An entry point as found, before anything is imported."""
+
+    group: str
+    name: str
+    value: str  # "module:attr"
+    distribution: str
+    version: str
+
+    @property
+    def display_name(self) -> str:
+        return f"{self.distribution}[{short_group(self.group)}:{self.name}]"
+
+
+class LoadedPlugin(NamedTuple):
+    entry: PluginEntry
+    cls: type[Plugin] | None
+    error: str | None  # None when usable
+    status: str  # "ok", "broken", "disabled"
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-ready listing row: group, name, description, parameters, source, status."""
+        row: dict[str, Any] = {
+            "group": self.entry.group,
+            "name": self.entry.name,
+            "description": self.cls.description if self.cls else None,
+            "parameters": self.cls.Params.model_json_schema() if self.cls else None,
+            "source": f"{self.entry.distribution} {self.entry.version} ({self.entry.value})",
+            "distribution": self.entry.distribution,
+            "status": self.status,
+            "error": self.error,
+        }
+        return row
+
+
+def short_group(group: str) -> str:
+    return group.removeprefix("caplan.")
+
+
+@dataclass(frozen=True)
+class RegistryOptions:
+    allow: frozenset[str] | None = None  # None: everything installed
+    deny: frozenset[str] = frozenset()
+    autoload: bool = True  # False: caplan's built-ins only
+
+    @classmethod
+    def from_env(cls, environ: dict[str, str] | None = None) -> RegistryOptions:
+        env = os.environ if environ is None else environ
+
+        def names(key: str) -> frozenset[str] | None:
+            raw = env.get(key, "").strip()
+            return frozenset(p.strip() for p in raw.split(",") if p.strip()) if raw else None
+
+        disable = env.get("CAPLAN_DISABLE_PLUGIN_AUTOLOAD", "").strip().lower()
+        return cls(
+            allow=names("CAPLAN_PLUGINS_ALLOW"),
+            deny=names("CAPLAN_PLUGINS_DENY") or frozenset(),
+            autoload=disable not in {"1", "true", "yes", "on"},
+        )
+
+    def refusal(self, entry: PluginEntry) -> str | None:
+        """Why this entry is not loaded, or None when it is."""
+        if entry.distribution == BUILTIN_DISTRIBUTION:
+            return None
+        keys = {entry.distribution, f"{short_group(entry.group)}:{entry.name}"}
+        if not self.autoload:
+            return "not loaded: CAPLAN_DISABLE_PLUGIN_AUTOLOAD is set (built-ins only)"
+        if keys & self.deny:
+            return "not loaded: denied by CAPLAN_PLUGINS_DENY"
+        if self.allow is not None and not keys & self.allow:
+            return "not loaded: not in CAPLAN_PLUGINS_ALLOW"
+        return None
+
+
+def find_entries(groups: Iterable[str] = GROUPS) -> list[PluginEntry]:
+    """Every entry point in caplan's groups, sorted, nothing imported."""
+    found: list[PluginEntry] = []
+    for group in groups:
+        for ep in metadata.entry_points(group=group):
+            dist = getattr(ep, "dist", None)
+            dist_name = dist.metadata["Name"] if dist is not None else "unknown"
+            version = dist.version if dist is not None else "?"
+            found.append(PluginEntry(group, ep.name, ep.value, dist_name, version))
+    # Built-ins first, so a third party cannot shadow them; then by distribution for determinism.
+    found.sort(key=lambda e: (e.group, e.name, e.distribution != BUILTIN_DISTRIBUTION, e.distribution))
+    return found
+
+
+def _import(entry: PluginEntry) -> Any:
+    ep = metadata.EntryPoint(name=entry.name, value=entry.value, group=entry.group)
+    return ep.load()
+
+
+def check_plugin_class(obj: Any, group: str, name: str) -> str | None:
+    """Why ``obj`` is not a valid plugin of ``group`` registered as ``name``, or None if it is."""
+    base = GROUPS[group]
+    if not (isinstance(obj, type) and issubclass(obj, base)):
+        return f"expected a subclass of caplan.plugin.{base.__name__}, got {obj!r}"
+    if obj.name and obj.name != name:
+        return f"class declares name {obj.name!r} but is registered as {name!r}"
+    if not obj.description.strip():
+        return "has no description (a one-line `description` class attribute is required)"
+    if not (isinstance(obj.Params, type) and issubclass(obj.Params, BaseModel)):
+        return "Params must be a pydantic BaseModel subclass"
+    if obj.api_version != API_VERSION:
+        return f"written for caplan plugin API {obj.api_version}, this caplan speaks {API_VERSION}"
+    return None
+
+
+def load_entry(entry: PluginEntry, options: RegistryOptions) -> LoadedPlugin:
+    refusal = options.refusal(entry)
+    if refusal is not None:
+        return LoadedPlugin(entry, None, refusal, "disabled")
+    try:
+        obj = _import(entry)
+    except Exception as exc:  # any import-time failure of foreign code is reported, not raised
+        return LoadedPlugin(entry, None, f"failed to import: {type(exc).__name__}: {exc}", "broken")
+    problem = check_plugin_class(obj, entry.group, entry.name)
+    if problem is not None:
+        return LoadedPlugin(entry, None, problem, "broken")
+    return LoadedPlugin(entry, obj, None, "ok")
+
+
+@dataclass
+class Registry:
+    """The plugins this process can use, found once."""
+
+    plugins: list[LoadedPlugin] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._chosen: dict[tuple[str, str], LoadedPlugin] = {}
+        for i, plugin in enumerate(self.plugins):
+            key = (plugin.entry.group, plugin.entry.name)
+            winner = self._chosen.get(key)
+            if winner is None:
+                self._chosen[key] = plugin
+            elif plugin.status == "ok" and winner.status == "ok":
+                self.plugins[i] = plugin._replace(
+                    cls=None,
+                    status="broken",
+                    error=f"duplicate name: {winner.entry.display_name} already provides it",
+                )
+            elif winner.status != "ok" and plugin.status == "ok":
+                self._chosen[key] = plugin
+
+    def names(self, group: str) -> list[str]:
+        return sorted(n for (g, n), p in self._chosen.items() if g == group and p.status == "ok")
+
+    def get(self, group: str, name: str, *, field: str | None = None) -> type[Plugin]:
+        plugin = self._chosen.get((group, name))
+        if plugin is None:
+            known = ", ".join(self.names(group)) or "none"
+            raise UnknownPluginError(
+                f"no {short_group(group)} plugin named {name!r} is installed (known: {known})",
+                field=field,
+            )
+        if plugin.cls is None:
+            cls = BrokenPluginError if plugin.status == "broken" else UnknownPluginError
+            raise cls(
+                f"{short_group(group)} plugin {name!r} from {plugin.entry.distribution} "
+                f"cannot be used: {plugin.error}",
+                field=field,
+            )
+        return plugin.cls
+
+    def build(self, group: str, name: str, params: dict[str, Any], *, field: str) -> Plugin:
+        """The plugin ``name`` of ``group`` built with ``params`` validated into its Params."""
+        cls = self.get(group, name, field=f"{field}.name")
+        try:
+            validated = cls.Params.model_validate(params)
+        except ValidationError as exc:
+            err = exc.errors(include_url=False)[0]
+            where = format_loc((field, *err["loc"]))
+            raise ScenarioError(
+                f"{err['msg']} (plugin {name!r}, got {err.get('input')!r})", field=where
+            ) from None
+        try:
+            return cls(validated)
+        except Exception as exc:  # foreign constructor failures become input errors
+            raise ScenarioError(f"plugin {name!r} rejected its parameters: {exc}", field=field) from None
+
+    def describe(self) -> list[dict[str, Any]]:
+        return [p.describe() for p in self.plugins]
+
+
+def discover(options: RegistryOptions | None = None) -> Registry:
+    """Find and load every plugin (the pipeline: entries -> load -> check)."""
+    options = options or RegistryOptions.from_env()
+    return Registry([load_entry(entry, options) for entry in find_entries()])
+
+
+@functools.cache
+def _cached(options: RegistryOptions) -> Registry:
+    return discover(options)
+
+
+def default_registry() -> Registry:
+    """The registry for the current environment, loaded once per process and options."""
+    return _cached(RegistryOptions.from_env())

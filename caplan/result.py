@@ -1,0 +1,53 @@
+"""The result: the output contract of SPEC section 6."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, Field
+
+from caplan.scenario import Cell
+
+__all__ = ["Collision", "Interval", "Result", "Stats", "Status", "Verified"]
+
+Status = Literal["reached", "no_path", "collision", "time_limit"]
+
+
+class Interval(BaseModel):
+    """One planning interval: what was planned at ``start_time`` and how much of it was executed."""
+
+    start_time: int
+    step: int = Field(description="Ts: the interval length the step policy chose")
+    horizon: int = Field(description="the time whose predicted map the search treated as frozen")
+    plan: list[Cell] = Field(description="planned positions, one per time step from start_time")
+    executed: int = Field(description="moves of the plan carried out before the next replan")
+    obstacles_considered: list[str]
+    expanded: int
+
+
+class Collision(BaseModel):
+    time: int
+    cell: Cell
+
+
+class Verified(BaseModel):
+    collision_free: bool
+    first_collision: Collision | None = None
+
+
+class Stats(BaseModel):
+    planning_ms: float
+    expanded: int
+    replans: int
+
+
+class Result(BaseModel):
+    status: Status
+    arrival_time: int | None
+    path_length: float
+    trajectory: list[Cell]
+    intervals: list[Interval]
+    verified: Verified
+    stats: Stats
+    planner: str = Field(default="adaptive", description="the planner that produced this result")
+    message: str | None = Field(default=None, description="why the run ended, in words")

@@ -1,0 +1,302 @@
+"""The scenario: the input contract of SPEC sections 1-5, as pydantic models.
+
+The models check what one field can check on its own (types, signs, row shapes, characters).
+Checks that need several fields at once - a start inside the grid, a seed on the grid, a plugin
+that exists - are made when the scenario is compiled into a world (``caplan.world``), where the
+grid is known; they raise ``ScenarioError`` naming the field the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from caplan.errors import ScenarioError, format_loc
+
+__all__ = [
+    "BLOCKED_CHARS",
+    "PASSABLE_CHARS",
+    "AddObstacleEvent",
+    "Cell",
+    "Event",
+    "Grid",
+    "Hazard",
+    "Limits",
+    "MoveGoalEvent",
+    "Obstacle",
+    "PlannerSpec",
+    "PluginSpec",
+    "Robot",
+    "Scenario",
+    "load_scenario",
+    "rate_fraction",
+]
+
+PASSABLE_CHARS = frozenset(".GS")
+BLOCKED_CHARS = frozenset("@OTW")
+
+Cell = tuple[int, int]
+"""A cell ``[x, y]``: x is the column, y the row (row 0 first)."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=False)
+
+
+class PluginSpec(BaseModel):
+    """A plugin chosen by name, with its parameters inline: ``{"name": "moore", "range": 2}``.
+
+    A bare string ``"moore"`` means the same as ``{"name": "moore"}``.
+    """
+
+    model_config = ConfigDict(extra="allow")
+
+    name: str = Field(min_length=1, max_length=200)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_name(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            return {"name": value}
+        return value
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+def _spec(name: str) -> PluginSpec:
+    return PluginSpec(name=name)
+
+
+class Grid(_Model):
+    """Static walls: ``walls`` rows in MovingAI characters, or ``width``/``height``/``blocked``."""
+
+    walls: list[str] | None = Field(
+        default=None, description="height rows of width characters; . G S passable, @ O T W walls"
+    )
+    width: int | None = Field(default=None, ge=1)
+    height: int | None = Field(default=None, ge=1)
+    blocked: list[Cell] | None = None
+
+    @field_validator("walls")
+    @classmethod
+    def _rows_well_formed(cls, rows: list[str] | None) -> list[str] | None:
+        if rows is None:
+            return rows
+        if not rows:
+            raise PydanticCustomError("invalid_grid", "walls must have at least one row")
+        width = len(rows[0])
+        if width == 0:
+            raise PydanticCustomError("invalid_grid", "row 0 is empty; rows need width >= 1")
+        allowed = PASSABLE_CHARS | BLOCKED_CHARS
+        for y, row in enumerate(rows):
+            if len(row) != width:
+                raise PydanticCustomError(
+                    "invalid_grid",
+                    "row {row} has {got} characters, expected {want} like row 0",
+                    {"row": y, "got": len(row), "want": width},
+                )
+            bad = set(row) - allowed
+            if bad:
+                x = next(i for i, ch in enumerate(row) if ch in bad)
+                raise PydanticCustomError(
+                    "invalid_grid",
+                    "row {row}, column {col}: character {char!r} is not one of . G S (passable) "
+                    "or @ O T W (wall)",
+                    {"row": y, "col": x, "char": row[x]},
+                )
+        return rows
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Grid:
+        if self.walls is not None:
+            if self.blocked is not None:
+                raise PydanticCustomError(
+                    "invalid_grid", "give either walls or width/height/blocked, not both"
+                )
+            h, w = len(self.walls), len(self.walls[0])
+            if (self.width is not None and self.width != w) or (
+                self.height is not None and self.height != h
+            ):
+                raise PydanticCustomError(
+                    "invalid_grid",
+                    "width/height ({width}x{height}) disagree with walls ({w}x{h})",
+                    {"width": self.width, "height": self.height, "w": w, "h": h},
+                )
+            self.width, self.height = w, h
+        elif self.width is None or self.height is None:
+            raise PydanticCustomError(
+                "invalid_grid", "give walls, or width and height (with optional blocked)"
+            )
+        return self
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        assert self.width is not None and self.height is not None
+        return self.height, self.width
+
+
+class Obstacle(_Model):
+    """An obstacle that spreads like a cellular automaton from its seed cells."""
+
+    id: str | None = Field(default=None, description="defaults to the obstacle's list position")
+    cells: list[Cell] = Field(min_length=1, description="the seed, any shape")
+    rate: float = Field(
+        gt=0,
+        allow_inf_nan=False,
+        description="neighbourhood steps per time step, taken as the exact decimal written",
+    )
+    neighborhood: PluginSpec = Field(default_factory=lambda: _spec("moore"))
+    appears_at: int = Field(default=0, ge=0)
+    max_extent: int | None = Field(default=None, ge=0)
+    through_walls: bool = True
+
+    @field_validator("id", mode="before")
+    @classmethod
+    def _id_as_text(cls, value: Any) -> Any:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return str(value)
+        return value
+
+
+def rate_fraction(rate: float) -> Fraction:
+    """The rate as the exact decimal it was written as (``0.1`` is 1/10, not a binary float)."""
+    if not math.isfinite(rate) or rate <= 0:
+        raise ValueError(f"rate must be a finite number > 0, got {rate!r}")
+    return Fraction(repr(float(rate)))
+
+
+class Hazard(_Model):
+    """An occupancy time given directly (fire arrival, flood inundation), in the model's unit."""
+
+    id: str | None = None
+    arrival: list[list[float | None]] = Field(min_length=1)
+    per_step: float = Field(gt=0, allow_inf_nan=False, description="model units per time step")
+
+    @field_validator("arrival")
+    @classmethod
+    def _rectangular(cls, rows: list[list[float | None]]) -> list[list[float | None]]:
+        width = len(rows[0])
+        for y, row in enumerate(rows):
+            if len(row) != width:
+                raise PydanticCustomError(
+                    "invalid_hazard",
+                    "arrival row {row} has {got} values, expected {want} like row 0",
+                    {"row": y, "got": len(row), "want": width},
+                )
+            for x, v in enumerate(row):
+                if v is not None and not math.isfinite(v):
+                    raise PydanticCustomError(
+                        "invalid_hazard",
+                        "arrival row {row}, column {col} is {value}; use null for never",
+                        {"row": y, "col": x, "value": v},
+                    )
+        return rows
+
+
+class Robot(_Model):
+    neighborhood: PluginSpec = Field(default_factory=lambda: _spec("moore"))
+    corner_cutting: bool = False
+
+
+class AddObstacleEvent(_Model):
+    at: int = Field(ge=0)
+    type: Literal["add_obstacle"]
+    obstacle: Obstacle
+
+
+class MoveGoalEvent(_Model):
+    at: int = Field(ge=0)
+    type: Literal["move_goal"]
+    goal: Cell
+
+
+Event = Annotated[AddObstacleEvent | MoveGoalEvent, Field(discriminator="type")]
+
+
+class PlannerSpec(_Model):
+    model_config = ConfigDict(extra="allow")
+
+    name: Literal["adaptive", "exact_time", "exact_length"] = "adaptive"
+    heuristic: PluginSpec | None = Field(
+        default=None, description="default: the tightest admissible built-in"
+    )
+    step_policy: PluginSpec = Field(default_factory=lambda: _spec("paper"))
+    allow_inadmissible: bool = False
+
+
+class Limits(_Model):
+    max_time: int = Field(default=10_000, ge=1, description="bound on simulated time")
+
+
+class Scenario(_Model):
+    """A whole planning problem (SPEC sections 1-5)."""
+
+    name: str | None = None
+    description: str | None = None
+    grid: Grid
+    start: Cell
+    goal: Cell
+    obstacles: list[Obstacle] = Field(default_factory=list)
+    hazards: list[Hazard] = Field(default_factory=list)
+    robot: Robot = Field(default_factory=Robot)
+    events: list[Event] = Field(default_factory=list)
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    limits: Limits = Field(default_factory=Limits)
+
+    @model_validator(mode="after")
+    def _fill_ids(self) -> Scenario:
+        for i, obstacle in enumerate(self.obstacles):
+            if obstacle.id is None:
+                obstacle.id = str(i)
+        for i, hazard in enumerate(self.hazards):
+            if hazard.id is None:
+                hazard.id = f"hazard{i}"
+        for i, event in enumerate(self.events):
+            if isinstance(event, AddObstacleEvent) and event.obstacle.id is None:
+                event.obstacle.id = f"event{i}"
+        return self
+
+
+def _describe(err: Any) -> dict[str, Any]:
+    field = format_loc(tuple(err["loc"]))
+    detail: dict[str, Any] = {"field": field or None, "message": err["msg"], "type": err["type"]}
+    if "input" in err and not isinstance(err["input"], dict | list):
+        detail["value"] = err["input"]
+    return detail
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def load_scenario(data: Scenario | dict[str, Any]) -> Scenario:
+    """Validate ``data`` into a ``Scenario``; raise ``ScenarioError`` naming the first bad field."""
+    if isinstance(data, Scenario):
+        return data
+    if not isinstance(data, dict):
+        raise ScenarioError(f"a scenario is a JSON object, got {type(data).__name__}")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        details = [_describe(e) for e in exc.errors(include_url=False)]
+        first = details[0]
+        message = first["message"]
+        if "value" in first:
+            message = f"{message} (got {_short(first['value'])})"
+        if len(details) > 1:
+            message += f" (and {len(details) - 1} more problem(s))"
+        raise ScenarioError(message, field=first["field"], details=details) from None

@@ -1,0 +1,371 @@
+"""Compile a validated scenario into a world: arrays, built plugins, checked geometry.
+
+This is where the checks that need several fields at once live (a start inside the grid and
+free at t = 0, seeds on the grid, plugins that exist, a heuristic admissible for the planner's
+cost), each raising ``ScenarioError`` with the field it is about.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, cast
+
+import numpy as np
+import numpy.typing as npt
+
+from caplan.errors import LimitExceeded, ScenarioError
+from caplan.field import (
+    NEVER,
+    ObstacleModel,
+    build_field,
+    hazard_occupancy,
+    obstacle_occupancy,
+)
+from caplan.grid import walls_array
+from caplan.limits import InputLimits
+from caplan.plugin import (
+    HeuristicPlugin,
+    NeighborhoodPlugin,
+    ObstacleView,
+    StepPolicyPlugin,
+    offset_lengths,
+)
+from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
+from caplan.scenario import AddObstacleEvent, Cell, Obstacle, Scenario, rate_fraction
+
+__all__ = ["GoalChange", "Moves", "ObstacleArrival", "World", "compile_world"]
+
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+BoolGrid = npt.NDArray[np.bool_]
+CostKind = Literal["length", "steps"]
+
+
+@dataclass(frozen=True)
+class Moves:
+    """The robot's moves as arrays the search kernels take."""
+
+    dx: IntArray
+    dy: IntArray
+    length: FloatArray  # Euclidean length of each move
+    check_corners: npt.NDArray[np.bool_]  # unit diagonal with corner cutting off
+
+    @property
+    def offsets(self) -> IntArray:
+        return np.stack([self.dx, self.dy], axis=1)
+
+
+@dataclass(frozen=True)
+class ObstacleArrival:
+    """An obstacle the planner learns of at ``at`` (a surprise)."""
+
+    at: int
+    obstacle: ObstacleModel
+    occupancy: IntArray  # its T alone, computed once
+
+
+@dataclass(frozen=True)
+class GoalChange:
+    at: int
+    goal: Cell
+
+
+@dataclass
+class World:
+    scenario: Scenario
+    walls: BoolGrid
+    known_obstacles: list[ObstacleModel]
+    known_field: IntArray  # T of what the planner knows at t = 0
+    hazard_field: IntArray | None  # T of the hazard rasters alone
+    true_field: IntArray  # T of everything, surprises included (for verification)
+    arrivals: list[ObstacleArrival]
+    goal_changes: list[GoalChange]
+    moves: Moves
+    heuristic: HeuristicPlugin
+    heuristic_name: str
+    heuristic_scale: float
+    cost_kind: CostKind
+    step_policy: StepPolicyPlugin | None
+    max_time: int
+    _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
+
+    @property
+    def height(self) -> int:
+        return int(self.walls.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.walls.shape[1])
+
+    def heuristic_to(self, goal: Cell) -> FloatArray:
+        """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility."""
+        cached = self._h_cache.get(goal)
+        if cached is None:
+            ys, xs = np.indices(self.walls.shape, dtype=np.float64)
+            est = self.heuristic.estimate(np.abs(xs - goal[0]), np.abs(ys - goal[1]))
+            cached = np.ascontiguousarray(
+                np.asarray(est, dtype=np.float64).ravel() * self.heuristic_scale
+            )
+            self._h_cache.clear()
+            self._h_cache[goal] = cached
+        return cached
+
+    def obstacle_view(self, obstacle: ObstacleModel) -> ObstacleView:
+        return ObstacleView(
+            id=obstacle.id,
+            seed=obstacle.seed,
+            rate=obstacle.rate,
+            offsets=obstacle.offsets,
+            appears_at=obstacle.appears_at,
+            max_extent=obstacle.max_extent,
+        )
+
+
+def _inside(cell: Cell, width: int, height: int) -> bool:
+    return 0 <= cell[0] < width and 0 <= cell[1] < height
+
+
+def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
+    height, width = walls.shape
+    if not _inside(cell, width, height):
+        raise ScenarioError(
+            f"{what} [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid "
+            f"(x must be 0..{width - 1}, y 0..{height - 1})",
+            field=where,
+            code="OUTSIDE_GRID",
+        )
+    if walls[cell[1], cell[0]]:
+        code = {"start": "START_OCCUPIED", "goal": "GOAL_OCCUPIED"}.get(what, "INVALID_SCENARIO")
+        raise ScenarioError(f"{what} [{cell[0]}, {cell[1]}] is on a wall", field=where, code=code)
+
+
+def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
+                  where: str) -> NeighborhoodPlugin:
+    plugin = registry.build("caplan.neighborhoods", spec_name, params, field=where)
+    offsets = np.asarray(plugin.offsets(), dtype=np.int64)
+    if offsets.ndim != 2 or offsets.shape[1] != 2 or len(offsets) == 0:
+        raise ScenarioError(
+            f"neighbourhood {spec_name!r} gave offsets of shape {offsets.shape}, expected (n, 2)",
+            field=where,
+        )
+    if np.any((offsets[:, 0] == 0) & (offsets[:, 1] == 0)):
+        raise ScenarioError(f"neighbourhood {spec_name!r} includes [0, 0]", field=where)
+    return cast(NeighborhoodPlugin, plugin)
+
+
+def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: str,
+              appears_at: int | None = None) -> ObstacleModel:
+    height, width = walls.shape
+    for i, cell in enumerate(obstacle.cells):
+        if not _inside(cell, width, height):
+            raise ScenarioError(
+                f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
+                field=f"{where}.cells[{i}]",
+                code="OUTSIDE_GRID",
+            )
+    spec = obstacle.neighborhood
+    hood = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
+    assert obstacle.id is not None
+    return ObstacleModel(
+        id=obstacle.id,
+        seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
+        rate=rate_fraction(obstacle.rate),
+        neighborhood=hood,
+        appears_at=obstacle.appears_at if appears_at is None else appears_at,
+        max_extent=obstacle.max_extent,
+        through_walls=obstacle.through_walls,
+    )
+
+
+def _check_limits(scenario: Scenario, limits: InputLimits) -> None:
+    height, width = scenario.grid.shape
+    if height * width > limits.max_cells:
+        raise LimitExceeded(
+            f"the grid has {width}x{height} = {width * height} cells, more than the limit "
+            f"{limits.max_cells}",
+            field="grid",
+        )
+    if len(scenario.obstacles) > limits.max_obstacles:
+        raise LimitExceeded(
+            f"{len(scenario.obstacles)} obstacles, more than the limit {limits.max_obstacles}",
+            field="obstacles",
+        )
+    if len(scenario.events) > limits.max_events:
+        raise LimitExceeded(
+            f"{len(scenario.events)} events, more than the limit {limits.max_events}",
+            field="events",
+        )
+    if len(scenario.hazards) > limits.max_hazards:
+        raise LimitExceeded(
+            f"{len(scenario.hazards)} hazards, more than the limit {limits.max_hazards}",
+            field="hazards",
+        )
+
+
+_SAMPLE = np.indices((17, 17), dtype=np.float64).reshape(2, -1)
+
+
+def _choose_heuristic(
+    registry: Registry, scenario: Scenario, moves: Moves, costs: FloatArray, cost_kind: CostKind
+) -> tuple[HeuristicPlugin, str, float]:
+    spec = scenario.planner.heuristic
+    offsets = moves.offsets
+    if spec is not None:
+        plugin = cast(
+            HeuristicPlugin,
+            registry.build("caplan.heuristics", spec.name, spec.params, field="planner.heuristic"),
+        )
+        factor = plugin.admissibility_factor(offsets, costs)
+        if factor > 1.0 + 1e-9 and not scenario.planner.allow_inadmissible:
+            worst = int(np.argmax(
+                plugin.estimate(np.abs(offsets[:, 0]).astype(float),
+                                np.abs(offsets[:, 1]).astype(float)) / costs))
+            raise ScenarioError(
+                f"heuristic {spec.name!r} is not admissible for {cost_kind} with this robot: it "
+                f"overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
+                f"{factor:.4g}; choose another or set planner.allow_inadmissible: true",
+                field="planner.heuristic",
+            )
+        return plugin, spec.name, 1.0
+    # Default: the tightest built-in once each is scaled down to admissibility.
+    best: tuple[float, str, HeuristicPlugin, float] | None = None
+    for entry in registry.plugins:
+        if (entry.entry.group != "caplan.heuristics" or entry.cls is None
+                or entry.entry.distribution != BUILTIN_DISTRIBUTION):
+            continue
+        plugin = cast(HeuristicPlugin, entry.cls())
+        factor = plugin.admissibility_factor(offsets, costs)
+        scale = 1.0 / factor if factor > 1.0 else 1.0
+        tight = float(np.sum(plugin.estimate(_SAMPLE[0], _SAMPLE[1]))) * scale
+        key = (tight, entry.entry.name)
+        if best is None or key[0] > best[0] + 1e-9:
+            best = (tight, entry.entry.name, plugin, scale)
+    if best is None:
+        raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
+    return best[2], best[1], best[3]
+
+
+def compile_world(
+    scenario: Scenario,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> World:
+    """Check ``scenario`` against itself and the installed plugins; build its arrays."""
+    registry = registry or default_registry()
+    limits = limits or InputLimits()
+    _check_limits(scenario, limits)
+    walls = walls_array(scenario.grid)
+    height, width = walls.shape
+    _check_cell(scenario.start, walls, "start", "start")
+    _check_cell(scenario.goal, walls, "goal", "goal")
+    max_time = scenario.limits.max_time
+    if max_time > limits.max_time:
+        raise LimitExceeded(
+            f"max_time {max_time} is more than the limit {limits.max_time}", field="limits.max_time"
+        )
+
+    known = [
+        _obstacle(registry, ob, walls, f"obstacles[{i}]") for i, ob in enumerate(scenario.obstacles)
+    ]
+    hazards: list[IntArray] = []
+    for i, hz in enumerate(scenario.hazards):
+        rows, cols = len(hz.arrival), len(hz.arrival[0])
+        if (rows, cols) != (height, width):
+            raise ScenarioError(
+                f"arrival raster is {cols}x{rows} but the grid is {width}x{height}; "
+                "caplan does not resample",
+                field=f"hazards[{i}].arrival",
+            )
+        raw = np.array([[np.nan if v is None else v for v in row] for row in hz.arrival],
+                       dtype=np.float64)
+        hazards.append(hazard_occupancy(raw, hz.per_step))
+
+    arrivals: list[ObstacleArrival] = []
+    goal_changes: list[GoalChange] = []
+    for i, event in enumerate(scenario.events):
+        where = f"events[{i}]"
+        if event.at > max_time:
+            raise ScenarioError(
+                f"event at t={event.at} is after limits.max_time={max_time}", field=f"{where}.at"
+            )
+        if isinstance(event, AddObstacleEvent):
+            given = event.obstacle.appears_at
+            if given not in (0, event.at):
+                raise ScenarioError(
+                    f"an added obstacle appears when its event happens (at={event.at}); "
+                    f"got appears_at={given}",
+                    field=f"{where}.obstacle.appears_at",
+                )
+            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", event.at)
+            arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
+        else:
+            _check_cell(event.goal, walls, f"{where}.goal", "goal")
+            goal_changes.append(GoalChange(event.at, event.goal))
+    arrivals.sort(key=lambda a: a.at)
+    goal_changes.sort(key=lambda g: g.at)
+
+    known_field = build_field(walls, known, hazards)
+    hazard_field = None
+    if hazards:
+        hazard_field = np.full(walls.shape, NEVER, dtype=np.int64)
+        for hz_field in hazards:
+            np.minimum(hazard_field, hz_field, out=hazard_field)
+    true_field = known_field
+    if arrivals:
+        true_field = known_field.copy()
+        for arrival in arrivals:
+            np.minimum(true_field, arrival.occupancy, out=true_field)
+    sx, sy = scenario.start
+    if known_field[sy, sx] <= 0:
+        raise ScenarioError(
+            f"start [{sx}, {sy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
+            field="start",
+            code="START_OCCUPIED",
+        )
+    gx, gy = scenario.goal
+    if known_field[gy, gx] <= 0:
+        raise ScenarioError(
+            f"goal [{gx}, {gy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
+            field="goal",
+            code="GOAL_OCCUPIED",
+        )
+
+    spec = scenario.robot.neighborhood
+    robot_hood = _neighborhood(registry, spec.name, spec.params, "robot.neighborhood")
+    offsets = np.asarray(robot_hood.offsets(), dtype=np.int64)
+    length = offset_lengths(offsets)
+    unit_diagonal = (np.abs(offsets[:, 0]) == 1) & (np.abs(offsets[:, 1]) == 1)
+    moves = Moves(
+        dx=np.ascontiguousarray(offsets[:, 0]),
+        dy=np.ascontiguousarray(offsets[:, 1]),
+        length=length,
+        check_corners=unit_diagonal & (not scenario.robot.corner_cutting),
+    )
+    planner = scenario.planner
+    cost_kind: CostKind = "steps" if planner.name == "exact_time" else "length"
+    costs = np.ones(len(offsets)) if cost_kind == "steps" else length
+    heuristic, heuristic_name, scale = _choose_heuristic(registry, scenario, moves, costs, cost_kind)
+    policy = None
+    if planner.name == "adaptive":
+        sp = planner.step_policy
+        policy = cast(
+            StepPolicyPlugin,
+            registry.build("caplan.step_policies", sp.name, sp.params, field="planner.step_policy"),
+        )
+    return World(
+        scenario=scenario,
+        walls=walls,
+        known_obstacles=known,
+        known_field=known_field,
+        hazard_field=hazard_field,
+        true_field=true_field,
+        arrivals=arrivals,
+        goal_changes=goal_changes,
+        moves=moves,
+        heuristic=heuristic,
+        heuristic_name=heuristic_name,
+        heuristic_scale=scale,
+        cost_kind=cost_kind,
+        step_policy=policy,
+        max_time=max_time,
+    )

@@ -1,0 +1,1 @@
+"""caplan's built-in plugins, registered through entry points like anyone else's."""
