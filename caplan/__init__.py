@@ -7,7 +7,7 @@
 ('reached', 3)
 """
 
-from caplan.core import plan, predict, prepare
+from caplan.core import plan, predict, prepare, warm_up
 from caplan.errors import (
     BrokenPluginError,
     CaplanError,
@@ -39,4 +39,5 @@ __all__ = [
     "plan",
     "predict",
     "prepare",
+    "warm_up",
 ]

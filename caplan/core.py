@@ -17,7 +17,7 @@ from caplan.result import Result
 from caplan.scenario import Scenario, load_scenario
 from caplan.world import World, compile_world
 
-__all__ = ["plan", "predict", "prepare"]
+__all__ = ["PLANNERS", "plan", "predict", "prepare", "warm_up"]
 
 PLANNERS = ("adaptive", "exact_time", "exact_length")
 
@@ -77,3 +77,20 @@ def predict(
         raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
     world = prepare(scenario, registry=registry, limits=limits)
     return occupied_at(world.true_field, int(at))
+
+
+def warm_up(registry: Registry | None = None) -> float:
+    """Compile (or load from the on-disk cache) every kernel once; returns the seconds it took.
+
+    The service calls this at start so that the first request does not pay for compilation.
+    """
+    began = time.perf_counter()
+    tiny: dict[str, Any] = {
+        "grid": {"walls": ["....", ".@..", "...."]},
+        "start": [0, 0],
+        "goal": [3, 2],
+        "obstacles": [{"cells": [[3, 0]], "rate": 0.5}],
+    }
+    for name in PLANNERS:
+        plan(tiny, planner=name, registry=registry)
+    return time.perf_counter() - began
