@@ -19,7 +19,7 @@ import numpy.typing as npt
 from caplan.errors import PlanningTimeout, PluginError
 from caplan.field import ObstacleModel
 from caplan.plugin import StepContext, StepDecision
-from caplan.result import Interval, Result, Stats
+from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import SearchOutcome, search_cells, search_labels
 from caplan.verify import verify
@@ -151,7 +151,8 @@ class _Run:
 
     # -- the loop ---------------------------------------------------------------------------
     def run(self) -> Result:
-        status, message = "time_limit", None
+        status: Status = "time_limit"
+        message: str | None = None
         self.learn()
         while True:
             if self.pos == self.goal:
@@ -220,11 +221,11 @@ class _Run:
                 return False
         return False
 
-    def _result(self, status: str, message: str | None) -> Result:
+    def _result(self, status: Status, message: str | None) -> Result:
         traj = np.asarray(self.trajectory, dtype=np.float64)
         length = float(np.hypot(*np.diff(traj, axis=0).T).sum()) if len(traj) > 1 else 0.0
         return Result(
-            status=status,  # type: ignore[arg-type]
+            status=status,
             arrival_time=self.t if status == "reached" else None,
             path_length=length,
             trajectory=self.trajectory,

@@ -104,6 +104,8 @@ def read_movingai_scen(path: str | Path) -> list[ScenRow]:
             continue  # the "version 1" line, blank lines
         b, name, w, h, sx, sy, gx, gy, opt = parts
         rows.append(
-            ScenRow(int(b), name, int(w), int(h), (int(sx), int(sy)), (int(gx), int(gy)), float(opt))
+            ScenRow(
+                int(b), name, int(w), int(h), (int(sx), int(sy)), (int(gx), int(gy)), float(opt)
+            )
         )
     return rows

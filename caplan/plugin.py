@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 API_VERSION = 1
-"""The plugin API this caplan speaks. A plugin may set ``api_version``; a different one is refused."""
+"""The plugin API this caplan speaks; a plugin declaring another ``api_version`` is refused."""
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]

@@ -123,7 +123,9 @@ def find_entries(groups: Iterable[str] = GROUPS) -> list[PluginEntry]:
             version = dist.version if dist is not None else "?"
             found.append(PluginEntry(group, ep.name, ep.value, dist_name, version))
     # Built-ins first, so a third party cannot shadow them; then by distribution for determinism.
-    found.sort(key=lambda e: (e.group, e.name, e.distribution != BUILTIN_DISTRIBUTION, e.distribution))
+    found.sort(
+        key=lambda e: (e.group, e.name, e.distribution != BUILTIN_DISTRIBUTION, e.distribution)
+    )
     return found
 
 
@@ -218,7 +220,9 @@ class Registry:
         try:
             return cls(validated)
         except Exception as exc:  # foreign constructor failures become input errors
-            raise ScenarioError(f"plugin {name!r} rejected its parameters: {exc}", field=field) from None
+            raise ScenarioError(
+                f"plugin {name!r} rejected its parameters: {exc}", field=field
+            ) from None
 
     def describe(self) -> list[dict[str, Any]]:
         return [p.describe() for p in self.plugins]

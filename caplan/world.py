@@ -141,7 +141,10 @@ def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
 
 def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
                   where: str) -> NeighborhoodPlugin:
-    plugin = registry.build("caplan.neighborhoods", spec_name, params, field=where)
+    plugin = cast(
+        NeighborhoodPlugin,
+        registry.build("caplan.neighborhoods", spec_name, params, field=where),
+    )
     offsets = np.asarray(plugin.offsets(), dtype=np.int64)
     if offsets.ndim != 2 or offsets.shape[1] != 2 or len(offsets) == 0:
         raise ScenarioError(
@@ -150,7 +153,7 @@ def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
         )
     if np.any((offsets[:, 0] == 0) & (offsets[:, 1] == 0)):
         raise ScenarioError(f"neighbourhood {spec_name!r} includes [0, 0]", field=where)
-    return cast(NeighborhoodPlugin, plugin)
+    return plugin
 
 
 def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: str,
@@ -344,7 +347,9 @@ def compile_world(
     planner = scenario.planner
     cost_kind: CostKind = "steps" if planner.name == "exact_time" else "length"
     costs = np.ones(len(offsets)) if cost_kind == "steps" else length
-    heuristic, heuristic_name, scale = _choose_heuristic(registry, scenario, moves, costs, cost_kind)
+    heuristic, heuristic_name, scale = _choose_heuristic(
+        registry, scenario, moves, costs, cost_kind
+    )
     policy = None
     if planner.name == "adaptive":
         sp = planner.step_policy

@@ -10,6 +10,7 @@ occupies now), so that an obstacle that has already grown towards the robot coun
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -46,7 +47,8 @@ def compress_path(path: npt.NDArray[np.int64]) -> FloatArray:
     step = np.diff(pts, axis=0)
     turn = np.any(step[1:] != step[:-1], axis=1)
     keep = np.concatenate([[True], turn, [True]])
-    return pts[keep]
+    corners: FloatArray = pts[keep]
+    return corners
 
 
 def _orient(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray,
@@ -60,7 +62,7 @@ def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.ND
     if len(polyline) < 2 or len(a) == 0:
         return hit
     ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
-    for (px, py), (qx, qy) in zip(polyline[:-1], polyline[1:], strict=True):
+    for (px, py), (qx, qy) in itertools.pairwise(polyline):
         o1 = _orient(ax, ay, bx, by, px, py)
         o2 = _orient(ax, ay, bx, by, qx, qy)
         o3 = _orient(px, py, qx, qy, ax, ay)

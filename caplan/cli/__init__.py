@@ -67,7 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if os.environ.get("CAPLAN_DEBUG"):
             raise
         print(
-            f"caplan: internal error: {type(exc).__name__}: {exc} (set CAPLAN_DEBUG=1 for a traceback)",
+            f"caplan: internal error: {type(exc).__name__}: {exc} "
+            "(set CAPLAN_DEBUG=1 for a traceback)",
             file=sys.stderr,
         )
         return 1
