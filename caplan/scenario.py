@@ -89,6 +89,26 @@ class Grid(_Model):
     width: int | None = Field(default=None, ge=1)
     height: int | None = Field(default=None, ge=1)
     blocked: list[Cell] | None = None
+    resolution: float | None = Field(
+        default=None,
+        gt=0,
+        allow_inf_nan=False,
+        description="optional: metres (or map units) per cell, as in a ROS map YAML",
+    )
+    origin: tuple[float, float] | tuple[float, float, float] | None = Field(
+        default=None,
+        description="optional: world [x, y] or [x, y, yaw] of the lower-left corner of the "
+        "last row's first cell (ROS map_server convention); needs resolution",
+    )
+
+    @field_validator("origin")
+    @classmethod
+    def _origin_finite(
+        cls, value: tuple[float, ...] | None
+    ) -> tuple[float, ...] | None:
+        if value is not None and not all(math.isfinite(v) for v in value):
+            raise PydanticCustomError("invalid_grid", "origin values must be finite numbers")
+        return value
 
     @field_validator("walls")
     @classmethod
@@ -139,6 +159,10 @@ class Grid(_Model):
         elif self.width is None or self.height is None:
             raise PydanticCustomError(
                 "invalid_grid", "give walls, or width and height (with optional blocked)"
+            )
+        if self.origin is not None and self.resolution is None:
+            raise PydanticCustomError(
+                "invalid_grid", "origin needs resolution (the size of a cell in world units)"
             )
         return self
 
