@@ -285,6 +285,7 @@ def compile_world(
 
     arrivals: list[ObstacleArrival] = []
     goal_changes: list[GoalChange] = []
+    event_obstacles: list[tuple[str, ObstacleModel]] = []
     for i, event in enumerate(scenario.events):
         where = f"events[{i}]"
         if event.at > max_time:
@@ -301,9 +302,19 @@ def compile_world(
                 )
             model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", event.at)
             arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
+            event_obstacles.append((f"{where}.obstacle", model))
         else:
             _check_cell(event.goal, walls, f"{where}.goal", "goal")
             goal_changes.append(GoalChange(event.at, event.goal))
+    seen: dict[str, str] = {}
+    named = [(f"obstacles[{i}]", m) for i, m in enumerate(known)] + event_obstacles
+    for where, model in named:
+        if model.id in seen:
+            raise ScenarioError(
+                f"obstacle id {model.id!r} is used twice (also by {seen[model.id]})",
+                field=f"{where}.id",
+            )
+        seen[model.id] = where
     arrivals.sort(key=lambda a: a.at)
     goal_changes.sort(key=lambda g: g.at)
 
