@@ -1,0 +1,86 @@
+"""Choosing the answer's format for ``POST /v1/plan``: ``?format=`` first, then ``Accept``.
+
+JSON is built in. Other formats come from ``caplan.exports`` (``FORMATS``: name -> media type,
+``export_result(result, fmt) -> str``) when that module is installed; it is imported lazily so
+the service works without it. An ``Accept`` header that names nothing known falls back to JSON
+(HTTP lets a server ignore it); an unknown ``?format=`` is a 422 naming the known ones.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+from caplan.errors import ScenarioError
+from caplan.result import Result
+
+__all__ = ["JSON", "available", "choose", "render"]
+
+JSON = "json"
+_JSON_TYPE = "application/json"
+
+
+def _exports() -> ModuleType | None:
+    try:
+        return importlib.import_module("caplan.exports")
+    except ImportError:
+        return None
+
+
+def available() -> dict[str, str]:
+    """Format name -> media type, JSON first."""
+    formats = {JSON: _JSON_TYPE}
+    module = _exports()
+    if module is not None:
+        for name, media in dict(getattr(module, "FORMATS", {})).items():
+            formats.setdefault(str(name), str(media))
+    return formats
+
+
+def _accepted(accept: str) -> list[str]:
+    """Media types of an Accept header, highest q first (ties keep their order)."""
+    ranked: list[tuple[float, int, str]] = []
+    for i, part in enumerate(accept.split(",")):
+        media, *params = (p.strip() for p in part.split(";"))
+        q = 1.0
+        for param in params:
+            key, _, value = param.partition("=")
+            if key.strip() == "q":
+                try:
+                    q = float(value)
+                except ValueError:
+                    q = 0.0
+        if media and q > 0:
+            ranked.append((-q, i, media.lower()))
+    return [media for _, _, media in sorted(ranked)]
+
+
+def choose(fmt: str | None, accept: str | None) -> str:
+    """The format name to answer in."""
+    formats = available()
+    if fmt is not None:
+        if fmt not in formats:
+            raise ScenarioError(
+                f"unknown format {fmt!r}; expected one of {', '.join(formats)}",
+                field="format",
+                code="INVALID_REQUEST",
+            )
+        return fmt
+    by_media = {media.lower(): name for name, media in formats.items()}
+    for media in _accepted(accept or ""):
+        if media in by_media:
+            return by_media[media]
+        if media in {"*/*", "application/*"}:
+            return JSON
+    return JSON
+
+
+def render(result: Result, fmt: str) -> tuple[str, str]:
+    """The body and media type of ``result`` in ``fmt`` (a name ``choose`` returned)."""
+    if fmt == JSON:
+        return result.model_dump_json(), _JSON_TYPE
+    module = _exports()
+    if module is None:  # pragma: no cover - choose() only offers what is there
+        raise ScenarioError(f"format {fmt!r} is not installed", field="format")
+    text = module.export_result(result, fmt)
+    return str(text), available()[fmt]

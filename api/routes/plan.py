@@ -1,0 +1,154 @@
+"""``POST /v1/plan`` (the whole result) and ``POST /v1/plan/stream`` (one line per interval).
+
+The stream is newline-delimited JSON (``application/x-ndjson``), one object per line:
+
+    {"type": "interval", "index": 0, "interval": {...}}   as soon as each interval is planned
+    {"type": "result", "result": {...}}                   last line: what /v1/plan answers
+    {"type": "error", "error": {"code", "message", "field"}}  last line instead, if planning
+                                                          failed after the stream began (TIMEOUT)
+
+Bad input is found before the first line, so it is an ordinary 4xx, not a stream.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import threading
+from collections.abc import AsyncIterator
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Query, Request
+from fastapi.responses import Response, StreamingResponse
+
+from caplan.errors import CaplanError
+from caplan.result import Interval, Result
+
+from .. import formats
+from ..body import read_body
+from ..deps import ServiceDep
+from ..errors import ERROR_RESPONSES
+from ..examples import openapi_examples
+from ..jobs import plan_job, prepare_job, run_job
+from ..openapi import json_body
+
+__all__ = ["router"]
+
+log = logging.getLogger("caplan.api")
+
+router = APIRouter(prefix="/v1", tags=["planning"])
+
+NDJSON = "application/x-ndjson"
+
+
+@router.post(
+    "/plan",
+    response_model=Result,
+    responses=ERROR_RESPONSES,
+    summary="Plan and simulate a scenario",
+    openapi_extra=json_body("Scenario", openapi_examples()),
+)
+async def plan_route(
+    request: Request,
+    service: ServiceDep,
+    fmt: Annotated[
+        str | None,
+        Query(alias="format", description="answer format; default json (or from Accept)"),
+    ] = None,
+) -> Response:
+    """The result of SPEC section 6. "No path" is a 200 with ``status: no_path``."""
+    chosen = formats.choose(fmt, request.headers.get("accept"))
+    raw = await read_body(request, service.settings.max_body_bytes)
+
+    def job(deadline: float) -> tuple[str, str]:
+        return formats.render(plan_job(raw, service, deadline), chosen)
+
+    text, media = await service.pool.run(job, service.pool.deadline())
+    return Response(content=text, media_type=media)
+
+
+class _ClientGone(Exception):
+    """Raised inside the planning thread to stop a run nobody is reading any more."""
+
+
+def _line(payload: dict[str, Any]) -> bytes:
+    return json.dumps(payload, separators=(",", ":")).encode() + b"\n"
+
+
+@router.post(
+    "/plan/stream",
+    response_class=StreamingResponse,
+    responses={
+        **ERROR_RESPONSES,
+        200: {
+            "description": "NDJSON: interval lines, then one result (or error) line",
+            "content": {
+                NDJSON: {
+                    "schema": {
+                        "oneOf": [
+                            {"$ref": "#/components/schemas/IntervalLine"},
+                            {"$ref": "#/components/schemas/ResultLine"},
+                            {"$ref": "#/components/schemas/StreamErrorLine"},
+                        ]
+                    }
+                }
+            },
+        },
+    },
+    summary="Plan a scenario, streaming each interval as it is planned",
+    openapi_extra=json_body("Scenario", openapi_examples()),
+)
+async def plan_stream_route(request: Request, service: ServiceDep) -> StreamingResponse:
+    raw = await read_body(request, service.settings.max_body_bytes)
+    deadline = service.pool.deadline()
+    world = await service.pool.run(lambda _d: prepare_job(raw, service), deadline)
+
+    loop = asyncio.get_running_loop()
+    queue: asyncio.Queue[bytes | None] = asyncio.Queue()
+    gone = threading.Event()
+    count = 0
+
+    def on_interval(interval: Interval) -> None:  # runs in the planning thread
+        nonlocal count
+        if gone.is_set():
+            raise _ClientGone
+        payload = {"type": "interval", "index": count, "interval": interval.model_dump(mode="json")}
+        line = _line(payload)
+        count += 1
+        loop.call_soon_threadsafe(queue.put_nowait, line)
+
+    async def produce() -> None:
+        try:
+            result = await service.pool.run(lambda d: run_job(world, d, on_interval), deadline)
+            last = _line({"type": "result", "result": result.model_dump(mode="json")})
+        except CaplanError as exc:
+            last = _line({"type": "error", "error": exc.to_dict()})
+        except _ClientGone:  # pragma: no cover - nobody reads this any more
+            last = b""
+        except Exception:  # a bug of ours: logged, and the client still gets a last line
+            log.exception("internal error while streaming a plan")
+            last = _line(
+                {
+                    "type": "error",
+                    "error": {
+                        "code": "INTERNAL",
+                        "message": "internal error; it has been logged",
+                        "field": None,
+                    },
+                }
+            )
+        queue.put_nowait(last)
+        queue.put_nowait(None)
+
+    async def lines() -> AsyncIterator[bytes]:
+        task = asyncio.create_task(produce())
+        try:
+            while (item := await queue.get()) is not None:
+                yield item
+            await task
+        finally:
+            gone.set()
+            task.cancel()
+
+    return StreamingResponse(lines(), media_type=NDJSON, headers={"X-Accel-Buffering": "no"})

@@ -1,0 +1,80 @@
+"""What every request shares: settings, the plugin registry, and the planning thread pool.
+
+Planning is CPU work in numba kernels that release the GIL, so it runs in a pool of
+``CAPLAN_PLAN_CONCURRENCY`` threads and the event loop keeps answering (``/healthz`` included).
+The deadline of a request starts when its body has arrived, so time spent waiting for a free
+planner counts against it: an overloaded service answers TIMEOUT instead of queueing forever.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import TypeVar
+
+from caplan.errors import PlanningTimeout
+from caplan.registry import Registry
+
+from .settings import Settings
+
+__all__ = ["PlanningPool", "Service"]
+
+T = TypeVar("T")
+
+# How long after its deadline the service stops waiting for a job that is still queued or
+# running; the search itself stops at the deadline, so this is only a safety margin.
+GRACE_S = 0.25
+
+
+class PlanningPool:
+    """A fixed pool of planning threads with per-request deadlines."""
+
+    def __init__(self, threads: int, timeout_s: float) -> None:
+        self.timeout_s = timeout_s
+        self._executor = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="caplan-plan")
+
+    def deadline(self) -> float:
+        """A new request's deadline on the ``time.monotonic`` clock."""
+        return time.monotonic() + self.timeout_s
+
+    async def run(self, job: Callable[[float], T], deadline: float) -> T:
+        """``job(deadline)`` in a planning thread; ``PlanningTimeout`` once the deadline passes.
+
+        A job still queued when its request times out or its client goes away never starts.
+        """
+
+        def guarded() -> T:
+            if time.monotonic() >= deadline:
+                raise PlanningTimeout(
+                    "the service was busy: the request waited for a free planner past its deadline"
+                )
+            return job(deadline)
+
+        loop = asyncio.get_running_loop()
+        future = loop.run_in_executor(self._executor, guarded)
+        wait = max(0.0, deadline - time.monotonic()) + GRACE_S
+        try:
+            return await asyncio.wait_for(asyncio.shield(future), wait)
+        except TimeoutError:
+            future.cancel()
+            raise PlanningTimeout("planning did not finish within the deadline") from None
+        except asyncio.CancelledError:
+            future.cancel()
+            raise
+
+    def shutdown(self) -> None:
+        self._executor.shutdown(wait=False, cancel_futures=True)
+
+
+@dataclass
+class Service:
+    """Stored on ``app.state.service`` by the lifespan."""
+
+    settings: Settings
+    registry: Registry
+    pool: PlanningPool
+    warm_up_s: float = 0.0
+    started: float = field(default_factory=time.time)
