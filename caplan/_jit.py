@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 __all__ = ["JIT_ENABLED", "njit"]
 
@@ -23,8 +23,7 @@ if JIT_ENABLED:
     def njit(func: F) -> F:
         # cache=True keeps compiled code on disk (NUMBA_CACHE_DIR where the package is read-only);
         # nogil=True lets the service plan in threads while the event loop keeps answering.
-        compiled: F = numba.njit(cache=True, nogil=True)(func)
-        return compiled
+        return cast(F, numba.njit(cache=True, nogil=True)(func))
 
 else:
 

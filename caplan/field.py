@@ -17,6 +17,7 @@ from fractions import Fraction
 import numpy as np
 import numpy.typing as npt
 
+from caplan.kernels import padded_values, spread_keys, spread_min_into, sweep_keys
 from caplan.plugin import NeighborhoodPlugin
 
 __all__ = [
@@ -55,6 +56,15 @@ class ObstacleModel:
         return self.neighborhood.offsets()
 
 
+def _reach(offsets: IntArray) -> int:
+    return int(np.max(np.abs(offsets))) if len(offsets) else 0
+
+
+def _flat_steps(offsets: IntArray, pwidth: int) -> IntArray:
+    offsets = np.asarray(offsets, dtype=np.int64).reshape(-1, 2)
+    return np.ascontiguousarray(offsets[:, 1] * pwidth + offsets[:, 0])
+
+
 def bfs_steps(
     sources: BoolGrid,
     offsets: IntArray,
@@ -63,31 +73,20 @@ def bfs_steps(
 ) -> IntArray:
     """Least number of neighbourhood steps from any source to each cell; ``NEVER`` if none.
 
-    A multi-source breadth-first search whose frontier is an index array: each ring costs one
-    vectorised pass per offset over the frontier only, so the whole search is O(cells * offsets).
-    Steps go from grid cell to grid cell; with ``passable`` they land on passable cells only.
+    A multi-source breadth-first search (compiled, on a padded grid), O(cells * offsets).
+    Steps go from grid cell to grid cell; with ``passable`` they land on passable cells only,
+    and sources that are not passable spread nothing.
     """
     height, width = sources.shape
-    dist = np.full(height * width, NEVER, dtype=np.int64)
-    open_flat = None if passable is None else passable.ravel()
-    frontier = np.flatnonzero(sources.ravel() if open_flat is None else sources.ravel() & open_flat)
-    dist[frontier] = 0
-    ring = 0
-    while frontier.size and (limit is None or ring < limit):
-        ring += 1
-        fy, fx = np.divmod(frontier, width)
-        reached = []
-        for dx, dy in offsets:
-            nx, ny = fx + dx, fy + dy
-            inside = (nx >= 0) & (nx < width) & (ny >= 0) & (ny < height)
-            reached.append(ny[inside] * width + nx[inside])
-        cand = np.concatenate(reached)
-        cand = cand[dist[cand] == NEVER]
-        if open_flat is not None:
-            cand = cand[open_flat[cand]]
-        frontier = np.unique(cand)
-        dist[frontier] = ring
-    return dist.reshape(height, width)
+    pad = max(_reach(offsets), 1)
+    pwidth = width + 2 * pad
+    value = padded_values(passable, (height, width), pad, -1)
+    ys, xs = np.nonzero(sources)
+    src = np.ascontiguousarray((ys + pad) * pwidth + (xs + pad), dtype=np.int64)
+    spread_keys(value, _flat_steps(offsets, pwidth), src, np.zeros(src.size, dtype=np.int64),
+                1, -1 if limit is None else limit)
+    out = value.reshape(height + 2 * pad, pwidth)[pad : pad + height, pad : pad + width]
+    return np.where(out < 0, NEVER, out)
 
 
 def obstacle_distance(obstacle: ObstacleModel, walls: BoolGrid) -> IntArray:
@@ -127,12 +126,81 @@ def _ceil_steps(dist: IntArray, rate: Fraction) -> IntArray:
     return out
 
 
-def obstacle_occupancy(obstacle: ObstacleModel, walls: BoolGrid) -> IntArray:
-    """T of one obstacle alone: ``appears_at + ceil(d / rate)`` where reached, else ``NEVER``."""
+def _legacy_occupancy(obstacle: ObstacleModel, walls: BoolGrid) -> IntArray:
+    """One obstacle through its own distance transform (many offsets, or keys too large)."""
     steps = _ceil_steps(obstacle_distance(obstacle, walls), obstacle.rate)
     reached = steps < NEVER
     steps[reached] = np.minimum(steps[reached] + obstacle.appears_at, NEVER)
     return steps
+
+
+# Beyond this many offsets (Moore range > 3) a spread costs more than a distance transform.
+_SPREAD_MAX_OFFSETS = 48
+
+
+def _group_key(obstacle: ObstacleModel) -> tuple[object, ...]:
+    offsets = np.asarray(obstacle.offsets, dtype=np.int64).reshape(-1, 2)
+    shape = tuple(sorted(map(tuple, offsets.tolist())))
+    # With an extent the hop count must be from the obstacle's own seed: equal keys only.
+    when = None if obstacle.max_extent is None else obstacle.appears_at
+    return (shape, obstacle.through_walls, obstacle.rate, obstacle.max_extent, when)
+
+
+_UNIT_MOORE = frozenset((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+_UNIT_VON_NEUMANN = frozenset({(1, 0), (-1, 0), (0, 1), (0, -1)})
+
+
+def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray) -> bool:
+    """field = min(field, T of the group) in one compiled spread; False if it does not apply."""
+    first = group[0]
+    offsets = np.asarray(first.offsets, dtype=np.int64).reshape(-1, 2)
+    if first.through_walls and len(offsets) > _SPREAD_MAX_OFFSETS:
+        return False
+    p, q = first.rate.numerator, first.rate.denominator
+    height, width = walls.shape
+    latest = max(o.appears_at for o in group)
+    if latest * p + (height * width + 1) * q >= 2**61:
+        return False  # keys would overflow int64: exact Python arithmetic instead
+    pad = max(_reach(offsets), 1)
+    pwidth = width + 2 * pad
+    src = np.concatenate([(o.seed[:, 1] + pad) * pwidth + (o.seed[:, 0] + pad) for o in group])
+    keys = np.concatenate([np.full(len(o.seed), o.appears_at * p, dtype=np.int64) for o in group])
+    shape = frozenset(map(tuple, offsets.tolist()))
+    edge = int(q)
+    if first.through_walls and shape in (_UNIT_MOORE, _UNIT_VON_NEUMANN):
+        # Through walls a unit neighbourhood needs no queue: two raster sweeps are exact.
+        value = padded_values(None, (height, width), pad, int(NEVER))
+        np.minimum.at(value, src, keys)
+        sweep_keys(value, pad, pwidth, height, width, shape == _UNIT_MOORE, edge)
+    else:
+        order = np.argsort(keys, kind="stable")
+        value = padded_values(None if first.through_walls else ~walls, (height, width), pad, -1)
+        limit = -1 if first.max_extent is None else first.max_extent
+        spread_keys(value, _flat_steps(offsets, pwidth),
+                    np.ascontiguousarray(src[order], dtype=np.int64),
+                    np.ascontiguousarray(keys[order]), edge, limit)
+    # With an extent all keys are equal (see _group_key): d <= m is value <= key + m * q.
+    vmax = NEVER - 1 if first.max_extent is None else int(keys[0]) + first.max_extent * q
+    spread_min_into(value, pad, pwidth, height, width, int(p), int(vmax),
+                    field.reshape(-1))
+    return True
+
+
+def _add_obstacles(walls: BoolGrid, obstacles: Iterable[ObstacleModel], field: IntArray) -> None:
+    groups: dict[tuple[object, ...], list[ObstacleModel]] = {}
+    for obstacle in obstacles:
+        groups.setdefault(_group_key(obstacle), []).append(obstacle)
+    for group in groups.values():
+        if not _spread_group(walls, group, field):
+            for obstacle in group:
+                np.minimum(field, _legacy_occupancy(obstacle, walls), out=field)
+
+
+def obstacle_occupancy(obstacle: ObstacleModel, walls: BoolGrid) -> IntArray:
+    """T of one obstacle alone: ``appears_at + ceil(d / rate)`` where reached, else ``NEVER``."""
+    field = np.full(walls.shape, NEVER, dtype=np.int64)
+    _add_obstacles(walls, [obstacle], field)
+    return field
 
 
 def _exact_floor(values: FloatArray, per_step: float) -> IntArray:
@@ -174,8 +242,8 @@ def build_field(
 ) -> IntArray:
     """The occupancy-time field of walls, obstacles and hazard occupancies (already in steps)."""
     field = np.where(walls, np.int64(0), NEVER).astype(np.int64)
-    for obstacle in obstacles:
-        np.minimum(field, obstacle_occupancy(obstacle, walls), out=field)
+    # Obstacles alike in neighbourhood, rate, wall rule and extent share one spread.
+    _add_obstacles(walls, obstacles, field)
     for hazard in hazards:
         np.minimum(field, hazard, out=field)
     return field
