@@ -1,0 +1,252 @@
+"""Animated GIFs with Pillow: the run step by step, every cell a block of known pixels.
+
+Frames are drawn straight into palette images (one fixed palette for the whole GIF), which is
+far faster than a matplotlib figure per frame and keeps colours exact: a cell's pixel is the
+palette entry of what is on it, with no anti-aliasing blend. The same code draws single frames
+(``draw_frame``) so tests can check pixels at a cell of their choice.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+from PIL import Image, ImageDraw, ImageFont
+
+from caplan.render.figure import CellGeometry, RenderedImage, summary
+from caplan.render.scene import Progress, Route, Scene, active_interval, frame_times
+from caplan.render.style import (
+    FREE,
+    GOAL,
+    INK,
+    RGB,
+    WALL,
+    band_of,
+    field_palette,
+    hex_rgb,
+    route_colour,
+)
+
+__all__ = ["Palette", "draw_frame", "draw_gif", "frame_layout"]
+
+DEFAULT_FRAMES = 200
+STEP_MS = 80
+HOLD_MS = 1500  # the last frame stays up so the result can be read
+SURPRISE_MS = 700  # a frame where a surprise appears stays up a little
+
+HEADER = 42
+FOOTER = 46
+MARGIN = 8
+
+# Fixed palette slots; the occupancy-time bands follow them.
+_FREE, _WALL, _INK, _GOAL = 0, 1, 2, 3
+_ROUTES = 4  # routes take two slots each: full and faint
+
+
+@dataclass(frozen=True)
+class Palette:
+    colours: list[RGB]
+    band0: int  # palette index of the earliest occupancy band
+
+    def route(self, i: int) -> int:
+        return _ROUTES + 2 * i
+
+    def faint(self, i: int) -> int:
+        return _ROUTES + 2 * i + 1
+
+    def flat(self) -> list[int]:
+        out = [v for rgb in self.colours for v in rgb]
+        return out + [0] * (768 - len(out))
+
+
+def _blend(colour: RGB, amount: float) -> RGB:
+    """``colour`` mixed with white: ``amount`` 1 is the colour itself."""
+    r, g, b = colour
+    return (round(255 - (255 - r) * amount), round(255 - (255 - g) * amount),
+            round(255 - (255 - b) * amount))
+
+
+def _palette(scene: Scene) -> Palette:
+    colours = [hex_rgb(FREE), hex_rgb(WALL), hex_rgb(INK), hex_rgb(GOAL)]
+    for i, route in enumerate(scene.routes):
+        full = hex_rgb(route_colour(route.planner, i))
+        colours += [full, _blend(full, 0.45)]
+    band0 = len(colours)
+    colours += field_palette(scene.end_time)
+    return Palette(colours, band0)
+
+
+def frame_layout(scene: Scene, width_px: int = 600) -> tuple[CellGeometry, int, tuple[int, int]]:
+    """Where cells go in a frame: the geometry of cell centres, the cell size, the frame size."""
+    cell = int(max(1, min(24, (width_px - 2 * MARGIN) // scene.width)))
+    grid_w, grid_h = cell * scene.width, cell * scene.height
+    width = max(grid_w + 2 * MARGIN, 360)
+    left = (width - grid_w) // 2
+    geometry = CellGeometry(x0=left + cell // 2, sx=cell, y0=HEADER + cell // 2, sy=cell)
+    return geometry, cell, (width, HEADER + grid_h + FOOTER)
+
+
+def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
+    # matplotlib ships DejaVu Sans; using its copy keeps frames the same on every machine.
+    import matplotlib
+
+    path = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+    try:
+        return ImageFont.truetype(str(path), size)
+    except OSError:  # pragma: no cover - a matplotlib without its fonts
+        return ImageFont.load_default()
+
+
+class _Painter:
+    """Everything that is the same in every frame, computed once."""
+
+    def __init__(self, scene: Scene, width_px: int) -> None:
+        self.scene = scene
+        self.palette = _palette(scene)
+        self.geometry, self.cell, self.size = frame_layout(scene, width_px)
+        self.bands = band_of(scene.field, scene.end_time) + self.palette.band0
+        self.font = _font(13)
+        self.small = _font(11)
+        rows, cols = np.indices((scene.height * self.cell, scene.width * self.cell))
+        self.stripes = (rows + cols) % 4 == 0
+        self.left = int(self.geometry.x0 - self.cell // 2)
+
+    def centre(self, cell: tuple[int, int] | npt.NDArray[np.int64]) -> tuple[float, float]:
+        g = self.geometry
+        return (g.x0 + g.sx * float(cell[0]), g.y0 + g.sy * float(cell[1]))
+
+    def grid(self, t: int) -> npt.NDArray[np.uint8]:
+        scene = self.scene
+        idx = np.full(scene.walls.shape, _FREE, dtype=np.uint8)
+        occupied = scene.field <= t
+        idx[occupied] = self.bands[occupied]
+        idx[scene.walls] = _WALL
+        big = np.repeat(np.repeat(idx, self.cell, axis=0), self.cell, axis=1)
+        for ob in scene.obstacles:
+            if ob.surprise and ob.appears_at <= t:
+                mask = (ob.occupancy <= t) & ~scene.walls
+                big_mask = np.repeat(np.repeat(mask, self.cell, axis=0), self.cell, axis=1)
+                big[big_mask & self.stripes] = _FREE
+        return big
+
+    def frame(self, t: int) -> Image.Image:
+        scene = self.scene
+        width, height = self.size
+        canvas = np.full((height, width), _FREE, dtype=np.uint8)
+        grid = self.grid(t)
+        canvas[HEADER : HEADER + grid.shape[0], self.left : self.left + grid.shape[1]] = grid
+        image = Image.fromarray(canvas, mode="P")
+        image.putpalette(self.palette.flat())
+        draw = ImageDraw.Draw(image)
+        draw.fontmode = "1"  # no anti-aliasing: palette images keep exact colours
+        for i, route in enumerate(scene.routes):
+            self._route(draw, i, route, t)
+        # Robots after every line, the first one largest, so robots on one cell all show.
+        for i, route in enumerate(scene.routes):
+            x, y = self.centre(route.position_at(t))
+            r = max(3, self.cell) * (1 + 0.45 * (len(scene.routes) - 1 - i))
+            draw.ellipse([x - r, y - r, x + r, y + r], fill=self.palette.route(i), outline=_INK)
+        self._markers(draw, t)
+        self._text(draw, t)
+        return image
+
+    def _route(self, draw: ImageDraw.ImageDraw, i: int, route: Route, t: int) -> None:
+        res = route.result
+        line = max(2, self.cell // 2)
+        current = active_interval(res, t)
+        if current is not None and t < route.end_time:
+            ahead = current.plan[max(0, t - current.start_time):]
+            if len(ahead) > 1:
+                draw.line([self.centre(c) for c in ahead], fill=self.palette.faint(i),
+                          width=max(1, line // 2))
+        done = res.trajectory[: min(t, route.end_time) + 1]
+        if len(done) > 1:
+            draw.line([self.centre(c) for c in done], fill=self.palette.route(i), width=line,
+                      joint="curve")
+
+    def _markers(self, draw: ImageDraw.ImageDraw, t: int) -> None:
+        scene = self.scene
+        r = max(4, int(self.cell * 1.4))
+        sx, sy = self.centre(scene.start)
+        draw.rectangle([sx - r, sy - r, sx + r, sy + r], outline=_INK, width=2)
+        gx, gy = self.centre(scene.goal_at(t))
+        angles = np.linspace(-np.pi / 2, 1.5 * np.pi, 11)[:-1]
+        radii = np.where(np.arange(10) % 2 == 0, r * 1.5, r * 0.6)
+        star = [(gx + float(a) * np.cos(b), gy + float(a) * np.sin(b)) for a, b in
+                zip(radii, angles, strict=True)]
+        draw.polygon(star, fill=_GOAL, outline=_INK)
+        for ob in scene.obstacles:
+            if ob.appears_at <= t:
+                cx, cy = self.centre(ob.seed.mean(axis=0))
+                text = f"{ob.id}: surprise" if ob.surprise else ob.id
+                draw.text((cx + r, cy - r), text, fill=_INK, font=self.small, anchor="ls",
+                          stroke_width=2, stroke_fill=_FREE)
+        # A frame round the grid, so its edge shows where nothing is drawn.
+        w, h = self.cell * scene.width, self.cell * scene.height
+        draw.rectangle([self.left - 1, HEADER - 1, self.left + w, HEADER + h], outline=_INK)
+
+    def _text(self, draw: ImageDraw.ImageDraw, t: int) -> None:
+        scene = self.scene
+        width, height = self.size
+        planners = " vs ".join(r.planner for r in scene.routes)
+        draw.text((MARGIN, 6), f"{scene.name} | {planners}", fill=_INK, font=self.font)
+        news = [f"{o.id} appears (surprise)" for o in scene.obstacles
+                if o.surprise and o.appears_at <= t < o.appears_at + 8]
+        if t >= scene.end_time and len(scene.routes) == 1:
+            news = [summary(scene.routes[0])]
+        status = f"t = {t}" + (f"   {'; '.join(news)}" if news else "")
+        draw.text((MARGIN, 23), status, fill=_INK, font=self.font)
+        # Footer: the occupancy-time scale, and which colour is which robot.
+        top = height - FOOTER + 8
+        bands = len(self.palette.colours) - self.palette.band0
+        bar_w = min(200, width // 3)
+        for k in range(bar_w):
+            band = self.palette.band0 + (k * bands) // bar_w
+            draw.line([(MARGIN + k, top), (MARGIN + k, top + 10)], fill=band)
+        draw.text((MARGIN, top + 13), "0", fill=_INK, font=self.small)
+        end_label = f"t={scene.end_time}"
+        draw.text((MARGIN + bar_w, top + 13), end_label, fill=_INK, font=self.small, anchor="ra")
+        draw.text((MARGIN + bar_w + 8, top - 1), "occupied since", fill=_INK, font=self.small)
+        x = MARGIN + bar_w + 8
+        for i, route in enumerate(scene.routes):
+            y = top + 20
+            draw.line([(x, y), (x + 18, y)], fill=self.palette.route(i), width=4)
+            draw.text((x + 22, y - 7), route.planner, fill=_INK, font=self.small)
+            x += 30 + int(draw.textlength(route.planner, font=self.small))
+        if any(o.surprise for o in scene.obstacles):
+            draw.text((x, top + 13), "striped: surprise", fill=_INK, font=self.small)
+
+
+def draw_frame(scene: Scene, t: int, *, width_px: int = 600) -> tuple[Image.Image, CellGeometry]:
+    """One frame of the animation (a palette image) and where its cells are."""
+    painter = _Painter(scene, width_px)
+    return painter.frame(t), painter.geometry
+
+
+def draw_gif(
+    scene: Scene,
+    *,
+    max_frames: int = DEFAULT_FRAMES,
+    width_px: int = 600,
+    progress: Progress | None = None,
+) -> RenderedImage:
+    """Animate ``scene`` from t = 0 to its end; long runs are subsampled to ``max_frames``."""
+    painter = _Painter(scene, width_px)
+    keep = [o.appears_at for o in scene.obstacles if o.surprise]
+    times = frame_times(scene.end_time, max_frames, keep)
+    frames: list[Image.Image] = []
+    durations: list[int] = []
+    for n, t in enumerate(times):
+        frames.append(painter.frame(t))
+        held = any(o.surprise and o.appears_at == t for o in scene.obstacles)
+        durations.append(HOLD_MS if n == len(times) - 1 else SURPRISE_MS if held else STEP_MS)
+        if progress is not None:
+            progress(n + 1, len(times))
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
+                   duration=durations, loop=0, optimize=False, disposal=1)
+    return RenderedImage(data=buf.getvalue(), size=painter.size, geometry=painter.geometry,
+                         frames=len(frames))

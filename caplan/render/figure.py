@@ -1,0 +1,278 @@
+"""Still figures with matplotlib: one run, several planners compared, or the state at one time.
+
+matplotlib is used here for what it does well and Pillow cannot: axes with cell coordinates, a
+colour bar in time steps, a legend laid out clear of the grid (constrained layout). Only the
+object API is used (``Figure`` + an Agg canvas, never ``pyplot``), so drawing is thread-safe
+enough for the service and leaves no global state behind.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib import patheffects
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import ListedColormap, Normalize
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
+from PIL import Image
+
+from caplan.field import NEVER
+from caplan.render.outline import mask_outline
+from caplan.render.scene import Route, Scene, active_interval
+from caplan.render.style import (
+    GOAL,
+    INK,
+    LATER,
+    WALL,
+    field_levels,
+    field_palette,
+    field_rgb,
+    route_colour,
+)
+
+__all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary"]
+
+DPI = 100
+
+
+@dataclass(frozen=True)
+class CellGeometry:
+    """Where a cell's centre lands in the image: ``col = x0 + sx * x``, ``row = y0 + sy * y``."""
+
+    x0: float
+    sx: float
+    y0: float
+    sy: float
+
+    def centre(self, cell: tuple[int, int]) -> tuple[int, int]:
+        """The pixel (column, row) at the centre of ``cell`` (x, y)."""
+        return (int(self.x0 + self.sx * cell[0]), int(self.y0 + self.sy * cell[1]))
+
+
+@dataclass(frozen=True)
+class RenderedImage:
+    data: bytes  # the encoded image (PNG or GIF)
+    size: tuple[int, int]  # (width, height) in pixels
+    geometry: CellGeometry
+    frames: int = 1
+
+
+def summary(route: Route) -> str:
+    """A route in a few words: how it ended, when, how long, how often it replanned."""
+    res = route.result
+    if res.status == "reached":
+        head = f"reached at t={res.arrival_time}"
+    elif res.status == "collision":
+        hit = res.verified.first_collision
+        head = f"collision at t={hit.time}" if hit else "collision"
+    elif res.status == "no_path":
+        head = f"no safe path (stopped at t={route.end_time})"
+    else:
+        head = f"time limit (t={route.end_time})"
+    replans = f", {res.stats.replans} replan{'s' if res.stats.replans != 1 else ''}"
+    return f"{head}, length {res.path_length:.1f}{replans}"
+
+
+def _figure_size(scene: Scene, legend_rows: int, width_px: int) -> tuple[float, float]:
+    width_in = width_px / DPI
+    grid_w = width_in - 1.75  # colour bar and axis labels
+    grid_h = min(grid_w * scene.height / scene.width, 1.4 * width_in)
+    return width_in, grid_h + 1.45 + 0.24 * legend_rows
+
+
+def _outline(ax: Axes, mask: np.ndarray, *, style: str, width: float, z: int) -> None:
+    segments = mask_outline(mask)
+    if segments:
+        ax.add_collection(
+            LineCollection(segments, colors=INK, linewidths=width, linestyles=style, zorder=z)
+        )
+
+
+def draw_figure(
+    scene: Scene,
+    *,
+    at: int | None = None,
+    width_px: int = 800,
+) -> RenderedImage:
+    """Draw ``scene`` as a PNG: the whole run, or with ``at`` the state at that time."""
+    end = scene.end_time
+    compare = len(scene.routes) > 1
+
+    handles: list[object] = []
+    for i, route in enumerate(scene.routes):
+        label = f"{route.planner}: {summary(route)}" if compare else "executed trajectory"
+        width = 2.4 + 2.2 * (len(scene.routes) - 1 - i)
+        handles.append(Line2D([], [], color=route_colour(route.planner, i), lw=width,
+                              label=label))
+    if not compare:
+        colour = route_colour(scene.routes[0].planner)
+        handles.append(Line2D([], [], color=colour, lw=1.2, alpha=0.6, ls=(0, (2, 2)),
+                              label="current plan" if at is not None else "plan of each interval"))
+    if not compare:
+        handles.append(Line2D([], [], ls="", marker="o", ms=3.2, mfc=INK, mec=INK,
+                              label="robot's position at time t"))
+    if any(r.result.intervals[1:] for r in scene.routes):
+        handles.append(Line2D([], [], ls="", marker="o", mfc="white", mec=INK, ms=6,
+                              label="replanning point"))
+    if at is not None:
+        handles.append(Line2D([], [], ls="", marker="o", mfc=route_colour(scene.routes[0].planner),
+                              mec=INK, ms=9, label=f"robot at t={at}"))
+    handles.append(Line2D([], [], ls="", marker="s", mfc="white", mec=INK, ms=8, label="start"))
+    handles.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec=INK, ms=12, label="goal"))
+    handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.0, label="obstacle seed"))
+    surprises = [o for o in scene.obstacles if o.surprise and (at is None or o.appears_at <= at)]
+    if surprises:
+        handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.2, ls="--",
+                             label="surprise obstacle (added by an event)"))
+    if scene.walls.any():
+        handles.append(Patch(facecolor=WALL, edgecolor=WALL, label="wall"))
+    later = (scene.field > end) & (scene.field < NEVER)
+    if at is None and later.any():
+        handles.append(Patch(facecolor=LATER, edgecolor=LATER, label=f"occupied after t={end}"))
+    ncols = 2 if compare else 3
+    legend_rows = -(-len(handles) // ncols)
+
+    fig = Figure(figsize=_figure_size(scene, legend_rows, width_px), dpi=DPI, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.imshow(field_rgb(scene.field, scene.walls, end, at), interpolation="nearest",
+              origin="upper")
+    ax.set_xlim(-0.5, scene.width - 0.5)
+    ax.set_ylim(scene.height - 0.5, -0.5)
+    ax.set_xlabel("x (column)", fontsize=9)
+    ax.set_ylabel("y (row)", fontsize=9)
+    ax.tick_params(labelsize=8)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+
+    palette = np.array(field_palette(end), dtype=np.float64) / 255.0
+    mappable = ScalarMappable(norm=Normalize(0, end + 1), cmap=ListedColormap(palette))
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.85, pad=0.02, aspect=30)
+    bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""),
+                  fontsize=9)
+    bar.ax.tick_params(labelsize=8)
+    bar.locator = MaxNLocator(integer=True, nbins=min(8, field_levels(end)))
+    bar.update_ticks()
+
+    # Obstacles: every seed outlined; a surprise's extent dashed; each labelled once.
+    shown_until = end if at is None else at
+    for ob in scene.obstacles:
+        if at is not None and ob.appears_at > at:
+            continue
+        seed = np.zeros(scene.walls.shape, dtype=np.bool_)
+        seed[ob.seed[:, 1], ob.seed[:, 0]] = True
+        _outline(ax, seed, style="solid", width=0.9, z=4)
+        if ob.surprise:
+            extent = (ob.occupancy <= shown_until) & ~scene.walls
+            _outline(ax, extent, style="dashed", width=1.2, z=4)
+            text = f"{ob.id}: surprise at t={ob.appears_at}"
+        elif ob.appears_at > 0:
+            text = f"{ob.id} (from t={ob.appears_at})"
+        else:
+            text = ob.id
+        cx, cy = ob.seed.mean(axis=0)
+        ax.annotate(text, (cx, cy), xytext=(7, 7), textcoords="offset points", fontsize=8,
+                    zorder=9, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
+                                    "alpha": 0.85})
+
+    for i, route in enumerate(scene.routes):
+        _draw_route(ax, route, route_colour(route.planner, i), at=at,
+                    plans=not compare, ticks=not compare, layer=i, layers=len(scene.routes))
+
+    for since, goal in scene.goals:
+        final = since == scene.goals[-1][0] or (at is not None and scene.goal_at(at) == goal)
+        ax.plot(*goal, ls="", marker="*", ms=16, mfc=GOAL if final else "white", mec=INK,
+                mew=1.0, zorder=8)
+    ax.plot(*scene.start, ls="", marker="s", ms=9, mfc="white", mec=INK, mew=1.2, zorder=8)
+
+    ax.set_title(_title(scene, at), fontsize=10.5)
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=8.5,
+               frameon=False, handlelength=2.2, columnspacing=1.4)
+
+    canvas.draw()  # type: ignore[no-untyped-call]
+    width, height = (int(v) for v in canvas.get_width_height())
+    p0 = ax.transData.transform((0.0, 0.0))
+    p1 = ax.transData.transform((1.0, 1.0))
+    geometry = CellGeometry(x0=float(p0[0]), sx=float(p1[0] - p0[0]),
+                            y0=float(height - p0[1]), sy=float(p0[1] - p1[1]))
+    rgba = np.asarray(canvas.buffer_rgba())  # type: ignore[no-untyped-call]
+    buf = io.BytesIO()
+    # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
+    Image.fromarray(rgba[:, :, :3].copy()).save(buf, format="PNG", optimize=True)
+    return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
+
+
+def _title(scene: Scene, at: int | None) -> str:
+    if len(scene.routes) > 1:
+        line = " vs ".join(r.planner for r in scene.routes)
+    else:
+        route = scene.routes[0]
+        line = f"{route.planner}: {summary(route)}"
+    if at is not None:
+        line += f"  |  state at t={at}"
+    return f"{scene.name}\n{line}"
+
+
+def _tick_step(end: int) -> int:
+    """A round number of steps between time labels, so that a route carries four or five."""
+    for step in (2, 5, 10, 20, 25, 50, 100, 200, 250, 500, 1000, 2000, 2500, 5000):
+        if end / step <= 5:
+            return step
+    return max(1, end // 5)
+
+
+def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: bool,
+                ticks: bool, layer: int = 0, layers: int = 1) -> None:
+    res = route.result
+    traj = np.asarray(res.trajectory, dtype=np.float64)
+    if at is not None:
+        traj = traj[: min(at, route.end_time) + 1]
+    plot = ax.plot
+    if plans:
+        intervals = res.intervals
+        if at is not None:
+            current = active_interval(res, at)
+            intervals = [] if current is None else [current]
+        for interval in intervals:
+            plan = np.asarray(interval.plan, dtype=np.float64)
+            if at is not None:
+                plan = plan[max(0, at - interval.start_time):]
+            if len(plan) > 1:
+                plot(plan[:, 0], plan[:, 1], color=colour, lw=1.2, alpha=0.6, ls=(0, (2, 2)),
+                     zorder=3)
+    if len(traj) > 1:
+        # Under comparison, routes nest: the first is the widest, so shared stretches show
+        # every colour as stripes instead of the last route hiding the others.
+        width = 2.4 + 2.2 * (layers - 1 - layer)
+        stroke = [patheffects.withStroke(linewidth=width + 1.8, foreground="white")]
+        plot(traj[:, 0], traj[:, 1], color=colour, lw=width, solid_capstyle="round",
+             solid_joinstyle="round", path_effects=stroke, zorder=5 + 0.1 * layer)
+    replans = [iv.start_time for iv in res.intervals[1:]
+               if at is None or iv.start_time <= at]
+    if replans:
+        points = np.asarray([route.position_at(t) for t in replans], dtype=np.float64)
+        plot(points[:, 0], points[:, 1], ls="", marker="o", ms=5.5, mfc="white", mec=colour,
+             mew=1.4, zorder=6 + 0.1 * layer)
+    if ticks and len(traj) > 1:
+        every = _tick_step(route.end_time)
+        for t in range(every, len(traj) - 1, every):
+            x, y = traj[t]
+            plot(x, y, ls="", marker="o", ms=3.2, mfc=INK, mec=INK, zorder=6)
+            ax.annotate(
+                f"t={t}", (x, y), xytext=(-5, 4), textcoords="offset points", ha="right",
+                fontsize=7.5, color=INK, zorder=9,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
+    if at is not None:
+        x, y = route.position_at(at)
+        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=7)
+    hit = res.verified.first_collision
+    if hit is not None and (at is None or hit.time <= at):
+        plot(*hit.cell, ls="", marker="X", ms=12, mfc=colour, mec=INK, zorder=9)
