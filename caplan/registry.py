@@ -61,11 +61,17 @@ class LoadedPlugin(NamedTuple):
 
     def describe(self) -> dict[str, Any]:
         """A JSON-ready listing row: group, name, description, parameters, source, status."""
+        parameters: dict[str, Any] | None = None
+        if self.cls is not None:
+            try:
+                parameters = self.cls.Params.model_json_schema()
+            except Exception as exc:  # a Params model pydantic cannot describe: say so, go on
+                parameters = {"error": f"no JSON schema: {type(exc).__name__}: {exc}"}
         row: dict[str, Any] = {
             "group": self.entry.group,
             "name": self.entry.name,
             "description": self.cls.description if self.cls else None,
-            "parameters": self.cls.Params.model_json_schema() if self.cls else None,
+            "parameters": parameters,
             "source": f"{self.entry.distribution} {self.entry.version} ({self.entry.value})",
             "distribution": self.entry.distribution,
             "status": self.status,
@@ -156,9 +162,12 @@ def load_entry(entry: PluginEntry, options: RegistryOptions) -> LoadedPlugin:
         return LoadedPlugin(entry, None, refusal, "disabled")
     try:
         obj = _import(entry)
-    except Exception as exc:  # any import-time failure of foreign code is reported, not raised
+    except (Exception, SystemExit) as exc:  # foreign import-time failures are reported, not raised
         return LoadedPlugin(entry, None, f"failed to import: {type(exc).__name__}: {exc}", "broken")
-    problem = check_plugin_class(obj, entry.group, entry.name)
+    try:
+        problem = check_plugin_class(obj, entry.group, entry.name)
+    except Exception as exc:  # e.g. a `description` that is not a string
+        problem = f"failed validation: {type(exc).__name__}: {exc}"
     if problem is not None:
         return LoadedPlugin(entry, None, problem, "broken")
     return LoadedPlugin(entry, obj, None, "ok")

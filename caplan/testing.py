@@ -78,7 +78,12 @@ class ContractError(AssertionError):
 
 
 class NotAdmissibleError(ContractError):
-    """A heuristic overestimates for the robot and cost it was checked with."""
+    """A heuristic's own ``admissibility_factor`` is above 1 for the robot and cost checked."""
+
+    def __init__(self, plugin: type[Plugin], check: str, case: str, detail: str,
+                 factor: float) -> None:
+        super().__init__(plugin, check, case, detail)
+        self.factor = factor
 
 
 def _label(cls: type[Plugin]) -> str:
@@ -319,7 +324,9 @@ def check_heuristic(
     ``cost`` ("length": Euclidean move lengths; "steps": 1 a move), against true costs computed by
     Dijkstra on random walled grids; ``admissibility_factor`` must agree (<= 1). Deterministic.
 
-    Returns the admissibility factor. Raises ``NotAdmissibleError`` when the estimate overshoots.
+    Returns the admissibility factor. Raises ``NotAdmissibleError`` (a ``ContractError``) when
+    the factor itself is above 1 - the plugin is honest, just not for this robot and cost - and a
+    plain ``ContractError`` when the factor claims admissibility that the grids disprove.
     """
     registry = registry or default_registry()
     plugin = _build(plugin_cls, params)
@@ -335,6 +342,7 @@ def check_heuristic(
             base,
             f"admissibility_factor is {factor:.6g} > 1: caplan refuses it for "
             "this robot unless planner.allow_inadmissible is true",
+            factor,
         )
     rng = np.random.default_rng(seed)
     for i in range(cases):
@@ -355,12 +363,12 @@ def check_heuristic(
         over = free & np.isfinite(true) & (est > true + _TOLERANCE)
         if over.any():
             y, x = np.argwhere(over)[0]
-            raise NotAdmissibleError(
+            raise ContractError(
                 plugin_cls,
-                "admissible",
+                "admissibility_factor",
                 case,
                 f"estimate {est[y, x]:.6g} at [{x}, {y}] exceeds the true cost "
-                f"{true[y, x]:.6g}, yet admissibility_factor says {factor:.6g}",
+                f"{true[y, x]:.6g}, yet admissibility_factor says {factor:.6g} (<= 1: admissible)",
             )
         # Consistency: h(p) <= cost(p -> q) + h(q) on every move, which caplan's A* (a closed
         # set, no reopening) needs to return least-cost paths.
