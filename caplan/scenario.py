@@ -26,6 +26,8 @@ from caplan.errors import ScenarioError, format_loc
 
 __all__ = [
     "BLOCKED_CHARS",
+    "MAX_RATE",
+    "MAX_STEPS",
     "PASSABLE_CHARS",
     "AddObstacleEvent",
     "Cell",
@@ -48,6 +50,10 @@ BLOCKED_CHARS = frozenset("@OTW")
 
 Cell = tuple[int, int]
 """A cell ``[x, y]``: x is the column, y the row (row 0 first)."""
+
+# Bounds that keep every occupancy time inside int64 (NEVER is 2**62); no real scenario nears them.
+MAX_RATE = 1_000_000  # one step of it already covers any grid within the cell limits
+MAX_STEPS = 10**12  # appears_at, max_extent, and a hazard's arrival / per_step
 
 
 class _Model(BaseModel):
@@ -179,12 +185,13 @@ class Obstacle(_Model):
     cells: list[Cell] = Field(min_length=1, description="the seed, any shape")
     rate: float = Field(
         gt=0,
+        le=MAX_RATE,
         allow_inf_nan=False,
         description="neighbourhood steps per time step, taken as the exact decimal written",
     )
     neighborhood: PluginSpec = Field(default_factory=lambda: _spec("moore"))
-    appears_at: int = Field(default=0, ge=0)
-    max_extent: int | None = Field(default=None, ge=0)
+    appears_at: int = Field(default=0, ge=0, le=MAX_STEPS)
+    max_extent: int | None = Field(default=None, ge=0, le=MAX_STEPS)
     through_walls: bool = True
 
     @field_validator("id", mode="before")
@@ -228,6 +235,24 @@ class Hazard(_Model):
                         {"row": y, "col": x, "value": v},
                     )
         return rows
+
+    @model_validator(mode="after")
+    def _steps_in_range(self) -> Hazard:
+        # arrival / per_step becomes an int64 step; a huge quotient would wrap around.
+        cap = MAX_STEPS * self.per_step
+        if max((abs(v) for row in self.arrival for v in row if v is not None), default=0) <= cap:
+            return self
+        for y, row in enumerate(self.arrival):
+            for x, v in enumerate(row):
+                if v is not None and abs(v) > cap:
+                    raise PydanticCustomError(
+                        "invalid_hazard",
+                        "arrival row {row}, column {col} is {value}, which at per_step "
+                        "{per_step} is more than {cap} steps away; use null for never",
+                        {"row": y, "col": x, "value": v, "per_step": self.per_step,
+                         "cap": MAX_STEPS},
+                    )
+        return self
 
 
 class Robot(_Model):

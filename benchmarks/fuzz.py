@@ -1,0 +1,148 @@
+"""Fuzz ``caplan serve`` against its own contract with schemathesis.
+
+Every operation of the served ``/openapi.json`` gets generated requests, valid ones (positive) and
+ones that break the schema (negative); every response is checked: no 5xx, a status the document
+declares, the declared content type, a body that matches the declared schema.
+
+    python -m benchmarks.fuzz                      # long run: 2000 examples per operation and mode
+    python -m benchmarks.fuzz --examples 100       # what the test suite runs (tests/api/test_fuzz.py)
+    python -m benchmarks.fuzz --url http://127.0.0.1:8000
+
+The run is bounded (examples per operation, and a wall-clock budget); the server is a real
+``caplan serve`` subprocess on a free loopback port unless ``--url`` names one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+__all__ = ["FUZZ_ENV", "FuzzReport", "fuzz", "main"]
+
+# Server settings for fuzzing: small limits so that generated "valid" scenarios stay cheap.
+FUZZ_ENV = {
+    "CAPLAN_PLAN_TIMEOUT_S": "2",
+    "CAPLAN_MAX_CELLS": "250000",
+    "CAPLAN_MAX_BODY_BYTES": "1048576",
+}
+
+
+@dataclass
+class FuzzReport:
+    url: str
+    operations: list[str]
+    cases: int = 0
+    failures: list[dict[str, Any]] = field(default_factory=list)
+    status_counts: dict[str, int] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def _checks() -> list[Callable[..., Any]]:
+    from schemathesis.checks import not_a_server_error
+    from schemathesis.specs.openapi.checks import (
+        content_type_conformance,
+        response_schema_conformance,
+        status_code_conformance,
+    )
+
+    return [
+        not_a_server_error,
+        status_code_conformance,
+        content_type_conformance,
+        response_schema_conformance,
+    ]
+
+
+def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.0,
+         modes: tuple[str, ...] = ("positive", "negative")) -> FuzzReport:
+    """Run ``examples`` generated cases per operation and mode against ``url``; collect failures.
+
+    A failing case is recorded and the run goes on, so the report counts every case tried.
+    """
+    import requests
+    import schemathesis
+    from hypothesis import HealthCheck, Phase, given, seed as hypothesis_seed, settings
+    from schemathesis import GenerationMode
+
+    schema = schemathesis.openapi.from_url(f"{url}/openapi.json")
+    operations = [result.ok() for result in schema.get_all_operations()]
+    report = FuzzReport(url=url, operations=[op.label for op in operations])
+    checks = _checks()
+    session = requests.Session()
+    began = time.monotonic()
+
+    for operation in operations:
+        for mode in modes:
+            strategy = operation.as_strategy(generation_mode=GenerationMode(mode))
+
+            @hypothesis_seed(seed)
+            @settings(
+                max_examples=examples,
+                deadline=None,
+                database=None,
+                phases=[Phase.explicit, Phase.generate],  # no shrinking: failures are recorded
+                suppress_health_check=list(HealthCheck),
+            )
+            @given(case=strategy)
+            def one(case: Any) -> None:
+                if time.monotonic() - began > budget_s:
+                    return
+                report.cases += 1
+                try:
+                    response = case.call(base_url=url, session=session, timeout=60)
+                except requests.RequestException as exc:
+                    report.failures.append(
+                        {"operation": operation.label, "mode": mode, "error": repr(exc)}
+                    )
+                    return
+                key = str(response.status_code)
+                report.status_counts[key] = report.status_counts.get(key, 0) + 1
+                try:
+                    case.validate_response(response, checks=checks)
+                except Exception as exc:  # a check failed: keep it and go on
+                    report.failures.append({
+                        "operation": operation.label,
+                        "mode": mode,
+                        "status": response.status_code,
+                        "error": str(exc)[:2000],
+                    })
+
+            one()
+    report.seconds = round(time.monotonic() - began, 1)
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.fuzz",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--examples", type=int, default=2000, help="per operation and mode")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--budget", type=float, default=1800.0, help="wall-clock cap, seconds")
+    parser.add_argument("--url", help="a running server (loopback) instead of starting one")
+    parser.add_argument("--json", help="also write the report to this file")
+    args = parser.parse_args(argv)
+
+    if args.url:
+        report = fuzz(args.url.rstrip("/"), examples=args.examples, seed=args.seed,
+                      budget_s=args.budget)
+    else:
+        from benchmarks.load import Server
+
+        with Server(workers=1, env=FUZZ_ENV) as server:
+            report = fuzz(server.url, examples=args.examples, seed=args.seed,
+                          budget_s=args.budget)
+    text = json.dumps(asdict(report), indent=2)
+    print(text)
+    if args.json:
+        with open(args.json, "w") as out:
+            out.write(text + "\n")
+    return 1 if report.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,332 @@
+"""Load test of ``caplan serve``: N concurrent clients for D seconds on the paper's scenarios.
+
+Everything stays on the loopback interface and stops by itself (a duration and a request cap):
+
+    python -m benchmarks.load                      # full run: 32 clients, 60 s, --workers 2
+    python -m benchmarks.load --ci                 # 10 s, exits 1 if any request failed
+    python -m benchmarks.load --url http://127.0.0.1:8000   # against a server already running
+
+It prints one JSON report: plans/s, latency p50/p95/p99 (ms), errors, the server's peak memory
+(RSS of the server process and its workers, sampled every 100 ms) and the CPU the load generator
+itself used - on a 2-core machine the clients compete with the server for the same cores.
+
+``Server`` (a ``caplan serve`` subprocess on a free loopback port) is also used by the service's
+hardening tests and by ``benchmarks.fuzz``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+__all__ = [
+    "LoadReport",
+    "Server",
+    "free_port",
+    "main",
+    "paper_scenarios",
+    "rss_tree",
+    "run_load",
+]
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def rss_tree(pid: int) -> int:
+    """Resident memory (bytes) of process ``pid`` and all its descendants; 0 once it is gone."""
+    import psutil
+
+    try:
+        root = psutil.Process(pid)
+        procs = [root, *root.children(recursive=True)]
+    except psutil.NoSuchProcess:
+        return 0
+    total = 0
+    for proc in procs:
+        with contextlib.suppress(psutil.NoSuchProcess, psutil.AccessDenied):
+            total += int(proc.memory_info().rss)
+    return total
+
+
+class MemorySampler:
+    """Samples ``rss_tree(pid)`` in a thread and keeps the peak."""
+
+    def __init__(self, pid: int, every_s: float = 0.1) -> None:
+        self.pid = pid
+        self.every_s = every_s
+        self.peak = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.peak = max(self.peak, rss_tree(self.pid))
+            self._stop.wait(self.every_s)
+
+    def __enter__(self) -> MemorySampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+@dataclass
+class Server:
+    """``caplan serve`` in a subprocess on a free loopback port; use as a context manager."""
+
+    workers: int = 1
+    env: Mapping[str, str] = field(default_factory=dict)
+    port: int = 0
+    ready_timeout_s: float = 120.0  # first start may compile the numba kernels
+    extra_args: tuple[str, ...] = ()
+    log_path: Path | None = None
+    process: subprocess.Popen[bytes] | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    @property
+    def pid(self) -> int:
+        assert self.process is not None
+        return self.process.pid
+
+    def start(self) -> Server:
+        self.port = self.port or free_port()
+        env = {**os.environ, **self.env}
+        cmd = [
+            sys.executable, "-m", "caplan", "serve", "--host", "127.0.0.1",
+            "--port", str(self.port), "--workers", str(self.workers), *self.extra_args,
+        ]
+        log = open(self.log_path, "wb") if self.log_path else subprocess.DEVNULL  # noqa: SIM115
+        # Own process group, so stop() reaches the uvicorn supervisor and its workers only.
+        self.process = subprocess.Popen(
+            cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
+        self.wait_ready()
+        return self
+
+    def wait_ready(self) -> None:
+        assert self.process is not None
+        deadline = time.monotonic() + self.ready_timeout_s
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"caplan serve exited with {self.process.returncode}")
+            with contextlib.suppress(httpx.HTTPError):
+                if httpx.get(f"{self.url}/healthz", timeout=2.0).status_code == 200:
+                    return
+            time.sleep(0.2)
+        self.stop()
+        raise RuntimeError(f"caplan serve did not answer /healthz within {self.ready_timeout_s} s")
+
+    def stop(self) -> None:
+        if self.process is None or self.process.poll() is not None:
+            return
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self.process.pid, signal.SIGTERM)
+        try:
+            self.process.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=15)
+
+    def __enter__(self) -> Server:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def paper_scenarios(pattern: str = "paper-*.json") -> dict[str, bytes]:
+    """The example scenarios, name -> JSON body ready to send."""
+    found = {p.stem: p.read_bytes() for p in sorted(EXAMPLES.glob(pattern))}
+    if not found:
+        raise FileNotFoundError(f"no scenario matches {EXAMPLES / pattern}")
+    return {name: json.dumps(json.loads(raw)).encode() for name, raw in found.items()}
+
+
+@dataclass
+class LoadReport:
+    url: str
+    clients: int
+    duration_s: float
+    requests: int
+    plans_per_s: float
+    errors: int
+    error_samples: list[str]
+    latency_ms: dict[str, float]
+    per_scenario_p50_ms: dict[str, float]
+    server_peak_rss_mb: float | None
+    client_cpu_percent: float
+    workers: int | None
+
+
+def _percentile(sorted_values: list[float], q: float) -> float:
+    if not sorted_values:
+        return float("nan")
+    index = min(len(sorted_values) - 1, max(0, round(q / 100 * (len(sorted_values) - 1))))
+    return sorted_values[index]
+
+
+async def _client(
+    http: httpx.AsyncClient,
+    bodies: list[tuple[str, bytes]],
+    offset: int,
+    stop_at: float,
+    budget: list[int],
+    latencies: dict[str, list[float]],
+    errors: list[str],
+) -> None:
+    i = offset
+    while time.monotonic() < stop_at and budget[0] > 0:
+        budget[0] -= 1
+        name, body = bodies[i % len(bodies)]
+        i += 1
+        began = time.perf_counter()
+        try:
+            response = await http.post(
+                "/v1/plan", content=body, headers={"content-type": "application/json"}
+            )
+            elapsed = (time.perf_counter() - began) * 1000
+            if response.status_code != 200:
+                errors.append(f"{name}: HTTP {response.status_code} {response.text[:200]}")
+                continue
+            status = response.json().get("status")
+            if status != "reached":
+                errors.append(f"{name}: result status {status!r}")
+                continue
+        except httpx.HTTPError as exc:
+            errors.append(f"{name}: {type(exc).__name__}: {exc}")
+            continue
+        latencies[name].append(elapsed)
+
+
+async def _load(url: str, bodies: dict[str, bytes], clients: int, duration_s: float,
+                max_requests: int) -> tuple[dict[str, list[float]], list[str], float]:
+    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+    timeout = httpx.Timeout(60.0)
+    latencies: dict[str, list[float]] = {name: [] for name in bodies}
+    errors: list[str] = []
+    items = list(bodies.items())
+    budget = [max_requests]
+    async with httpx.AsyncClient(base_url=url, limits=limits, timeout=timeout) as http:
+        # One untimed request per scenario, so connection set-up is not in the figures.
+        for _, body in items:
+            await http.post("/v1/plan", content=body, headers={"content-type": "application/json"})
+        began = time.monotonic()
+        stop_at = began + duration_s
+        await asyncio.gather(
+            *(_client(http, items, k, stop_at, budget, latencies, errors) for k in range(clients))
+        )
+        elapsed = time.monotonic() - began
+    return latencies, errors, elapsed
+
+
+def run_load(url: str, *, clients: int = 32, duration_s: float = 60.0,
+             max_requests: int = 1_000_000, scenarios: str = "paper-*.json",
+             server_pid: int | None = None, workers: int | None = None) -> LoadReport:
+    """Drive ``url`` with ``clients`` concurrent clients; stop after ``duration_s`` or the cap."""
+    import psutil
+
+    bodies = paper_scenarios(scenarios)
+    me = psutil.Process()
+    cpu_before = me.cpu_times()
+    sampler = MemorySampler(server_pid) if server_pid else None
+    with sampler or contextlib.nullcontext():
+        latencies, errors, elapsed = asyncio.run(
+            _load(url, bodies, clients, duration_s, max_requests)
+        )
+    cpu_after = me.cpu_times()
+    cpu_s = (cpu_after.user - cpu_before.user) + (cpu_after.system - cpu_before.system)
+    every = sorted(v for values in latencies.values() for v in values)
+    done = len(every) + len(errors)
+    return LoadReport(
+        url=url,
+        clients=clients,
+        duration_s=round(elapsed, 2),
+        requests=done,
+        plans_per_s=round(len(every) / elapsed, 1),
+        errors=len(errors),
+        error_samples=errors[:5],
+        latency_ms={
+            "p50": round(_percentile(every, 50), 1),
+            "p95": round(_percentile(every, 95), 1),
+            "p99": round(_percentile(every, 99), 1),
+            "mean": round(statistics.fmean(every), 1) if every else float("nan"),
+        },
+        per_scenario_p50_ms={
+            name: round(_percentile(sorted(v), 50), 1) for name, v in latencies.items()
+        },
+        server_peak_rss_mb=round(sampler.peak / 2**20, 1) if sampler else None,
+        client_cpu_percent=round(100 * cpu_s / elapsed, 1),
+        workers=workers,
+    )
+
+
+@contextlib.contextmanager
+def _target(args: argparse.Namespace) -> Iterator[tuple[str, int | None]]:
+    if args.url:
+        yield args.url.rstrip("/"), None
+        return
+    env = {"CAPLAN_PLAN_TIMEOUT_S": str(args.timeout)}
+    with Server(workers=args.workers, env=env) as server:
+        yield server.url, server.pid
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.load", description=__doc__.split("\n")[0])
+    parser.add_argument("--clients", type=int, default=32)
+    parser.add_argument("--duration", type=float, default=60.0, help="seconds of load")
+    parser.add_argument("--workers", type=int, default=2, help="caplan serve --workers")
+    parser.add_argument("--max-requests", type=int, default=200_000, help="hard cap on requests")
+    parser.add_argument("--scenarios", default="paper-*.json", help="glob under examples/")
+    parser.add_argument("--timeout", type=float, default=10.0, help="CAPLAN_PLAN_TIMEOUT_S")
+    parser.add_argument("--url", help="use a running server instead of starting one (loopback)")
+    parser.add_argument("--json", type=Path, help="also write the report here")
+    parser.add_argument("--ci", action="store_true",
+                        help="short run (10 s, 8 clients); exit 1 when any request failed")
+    args = parser.parse_args(argv)
+    if args.ci:
+        args.duration, args.clients = min(args.duration, 10.0), min(args.clients, 8)
+    if args.url and not args.url.startswith(("http://127.0.0.1", "http://localhost", "http://[::1]")):
+        parser.error("--url must be a loopback address")
+    with _target(args) as (url, pid):
+        report = run_load(url, clients=args.clients, duration_s=args.duration,
+                          max_requests=args.max_requests, scenarios=args.scenarios,
+                          server_pid=pid, workers=None if args.url else args.workers)
+    text = json.dumps(asdict(report), indent=2)
+    print(text)
+    if args.json:
+        args.json.write_text(text + "\n")
+    return 1 if report.errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
