@@ -38,7 +38,7 @@ from caplan.render.style import (
     route_colour,
 )
 
-__all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary"]
+__all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary", "time_ticks"]
 
 DPI = 100
 
@@ -221,12 +221,14 @@ def _title(scene: Scene, at: int | None) -> str:
     return f"{scene.name}\n{line}"
 
 
-def _tick_step(end: int) -> int:
-    """A round number of steps between time labels, so that a route carries four or five."""
+def time_ticks(end: int) -> list[int]:
+    """The times labelled along a route of ``end`` steps: a round step, four or five labels."""
+    every = max(1, end // 5)
     for step in (2, 5, 10, 20, 25, 50, 100, 200, 250, 500, 1000, 2000, 2500, 5000):
         if end / step <= 5:
-            return step
-    return max(1, end // 5)
+            every = step
+            break
+    return list(range(every, end, every))
 
 
 def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: bool,
@@ -262,8 +264,9 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
         plot(points[:, 0], points[:, 1], ls="", marker="o", ms=5.5, mfc="white", mec=colour,
              mew=1.4, zorder=6 + 0.1 * layer)
     if ticks and len(traj) > 1:
-        every = _tick_step(route.end_time)
-        for t in range(every, len(traj) - 1, every):
+        for t in time_ticks(route.end_time):
+            if t >= len(traj) - 1:
+                break
             x, y = traj[t]
             plot(x, y, ls="", marker="o", ms=3.2, mfc=INK, mec=INK, zorder=6)
             ax.annotate(

@@ -184,8 +184,8 @@ def frame_times(end: int, cap: int, keep: Sequence[int] = ()) -> list[int]:
         raise ScenarioError(f"frames must be at least 2, got {cap}", field="frames")
     if end + 1 <= cap:
         return list(range(end + 1))
-    must = sorted({0, end, *(k for k in keep if 0 <= k <= end)})[:cap]
-    chosen = set(must)
+    kept = sorted({k for k in keep if 0 < k < end})[: cap - 2]
+    chosen = {0, end, *kept}
     spare = cap - len(chosen)
     if spare > 0:
         # Evenly spaced picks among the other steps; rounding collisions are topped up below.
