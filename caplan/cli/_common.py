@@ -1,16 +1,42 @@
-"""Helpers shared by the subcommands: reading scenario files, writing JSON."""
+"""Helpers shared by the subcommands: reading scenario, map and hazard files, writing output.
+
+Only the command line reads files named in a scenario or on the command line; the service
+never does (it takes the grid and the ``hazards`` arrays inline).
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
+import math
+import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from caplan.errors import ScenarioError
 from caplan.grid import read_movingai_map
 
-__all__ = ["emit_json", "read_scenario_file"]
+__all__ = [
+    "HAZARD_UNITS",
+    "HazardOptions",
+    "add_hazard_arguments",
+    "add_map_arguments",
+    "emit_json",
+    "emit_text",
+    "hazard_options",
+    "inline_hazards",
+    "read_json",
+    "read_map",
+    "read_scenario_file",
+]
+
+HAZARD_UNITS: dict[str, float] = {"s": 1.0, "min": 60.0, "h": 3600.0}
+"""Seconds in each unit a raster may be written in."""
+
+_ROS_SUFFIXES = (".yaml", ".yml")
+_IMAGE_SUFFIXES = (".pgm", ".png", ".bmp", ".jpg", ".jpeg")
 
 
 def read_json(path: str | Path, what: str = "scenario") -> Any:
@@ -27,30 +53,229 @@ def read_json(path: str | Path, what: str = "scenario") -> Any:
         ) from None
 
 
-def read_scenario_file(path: str | Path, map_path: str | None = None) -> dict[str, Any]:
-    """A scenario dict from a JSON file; MovingAI maps (``--map`` or ``grid.movingai``) inlined.
+def read_map(path: str | Path, *, ros_thresholds: str = "humble",
+             unknown: str = "wall") -> dict[str, Any]:
+    """A scenario ``grid`` object from a map file: a ROS map YAML or a MovingAI ``.map``.
 
-    A relative ``grid.movingai`` path is read relative to the scenario file. Only the command
-    line reads files named in a scenario; the service never does.
+    A ROS map keeps its ``resolution`` and ``origin``; its unknown cells become walls unless
+    ``unknown="free"``. An image path is refused: the YAML holds the thresholds.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in _ROS_SUFFIXES or suffix in _IMAGE_SUFFIXES:
+        from caplan.rosmap import READINGS, UnknownAs, load_ros_map
+
+        if ros_thresholds not in READINGS:
+            raise ScenarioError(f"--ros-thresholds is one of {', '.join(READINGS)}, got "
+                                f"{ros_thresholds!r}", field="ros_thresholds")
+        if unknown not in ("wall", "free"):
+            raise ScenarioError(f"--unknown is 'wall' or 'free', got {unknown!r}",
+                                field="unknown")
+        ros = load_ros_map(path, reading=ros_thresholds)
+        return ros.grid(cast("UnknownAs", unknown))
+    return {"walls": read_movingai_map(path)}
+
+
+def read_scenario_file(
+    path: str | Path,
+    map_path: str | None = None,
+    *,
+    ros_thresholds: str = "humble",
+    unknown: str = "wall",
+) -> dict[str, Any]:
+    """A scenario dict from a JSON file, with the maps it names read and inlined.
+
+    ``map_path`` (``--map``) replaces the grid; otherwise ``grid.movingai`` (a ``.map``) or
+    ``grid.ros`` (a map YAML), relative to the scenario file, is read into ``grid``; other
+    ``grid`` keys given beside it win over what the file says (e.g. ``resolution``).
     """
     data = read_json(path)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario is a JSON object, got {type(data).__name__}")
     grid = data.get("grid")
+    opts = {"ros_thresholds": ros_thresholds, "unknown": unknown}
     if map_path is not None:
-        data["grid"] = {"walls": read_movingai_map(map_path)}
-    elif isinstance(grid, dict) and "movingai" in grid:
-        ref = Path(str(grid["movingai"]))
+        data["grid"] = read_map(map_path, **opts)
+    elif isinstance(grid, dict) and ("movingai" in grid or "ros" in grid):
+        if "movingai" in grid and "ros" in grid:
+            raise ScenarioError("give grid.movingai or grid.ros, not both", field="grid")
+        key = "movingai" if "movingai" in grid else "ros"
+        ref = Path(str(grid[key]))
         if not ref.is_absolute():
             ref = Path(path).parent / ref
-        rest = {k: v for k, v in grid.items() if k != "movingai"}
-        data["grid"] = {**rest, "walls": read_movingai_map(ref)}
+        if key == "ros" and ref.suffix.lower() not in _ROS_SUFFIXES + _IMAGE_SUFFIXES:
+            raise ScenarioError(f"grid.ros must name a map YAML file, got {grid[key]!r}",
+                                field="grid.ros")
+        rest = {k: v for k, v in grid.items() if k != key}
+        loaded = read_map(ref, **opts) if key == "ros" else {"walls": read_movingai_map(ref)}
+        data["grid"] = {**loaded, **rest}
     return data
+
+
+# --- hazard rasters -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HazardOptions:
+    """What ``--hazard`` and its companions asked for, checked."""
+
+    files: tuple[str, ...]
+    unit: str | None  # the unit the raster's values are written in
+    per_step: float  # raster units per time step
+    offset: tuple[int, int] | None
+    step_seconds: float | None  # seconds per step, when the unit says so
+
+
+def add_map_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--map", dest="map_path", metavar="FILE",
+        help="the grid from a map file: a ROS map YAML (map.yaml, with its PGM/PNG) or a "
+        "MovingAI .map; replaces scenario.grid")
+    parser.add_argument(
+        "--ros-thresholds", choices=("humble", "jazzy"), default="humble",
+        help="how a ROS map's pixels meet its thresholds: humble = ROS 1 and ROS 2 up to "
+        "Humble (mean of channels, strict > and <); jazzy = later nav2 (grey, inclusive >= "
+        "and <=, alpha < 255 unknown). Default humble")
+    parser.add_argument(
+        "--unknown", choices=("wall", "free"), default="wall",
+        help="what a ROS map's unknown cells are (default wall, the safe side)")
+
+
+def add_hazard_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--hazard", action="append", default=[], metavar="FILE",
+        help="an arrival-time raster (ESRI ASCII .asc, or GeoTIFF .tif with caplan[geo]) to "
+        "add as a hazard; repeatable, the options below apply to each")
+    parser.add_argument(
+        "--hazard-unit", choices=tuple(HAZARD_UNITS), default=None,
+        help="the unit the raster's times are written in (FARSITE: min, LISFLOOD-FP: h, "
+        "ELMFIRE: s); lets --per-step carry its own unit and gives each step its seconds")
+    parser.add_argument(
+        "--per-step", default="1", metavar="DT[UNIT]",
+        help="how long one time step lasts: a number in the raster's unit (0.5), or with a "
+        "unit of its own (30s, 0.5min, 0.01h; needs --hazard-unit). Default 1")
+    parser.add_argument(
+        "--hazard-offset", default=None, metavar="DX,DY",
+        help="place a raster smaller than the map with its first (north) row and column at "
+        "map cell [DX, DY]; map cells outside it are never reached")
+
+
+_PER_STEP = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(s|min|h)?\s*$")
+
+
+def hazard_options(args: argparse.Namespace) -> HazardOptions:
+    """Check the hazard flags; ``per_step`` comes back in the raster's own unit."""
+    files = tuple(getattr(args, "hazard", None) or ())
+    unit = getattr(args, "hazard_unit", None)
+    text = str(getattr(args, "per_step", "1"))
+    match = _PER_STEP.match(text)
+    if not match:
+        raise ScenarioError(
+            f"--per-step must be a number > 0, optionally with a unit s, min or h (e.g. 0.5 or "
+            f"30s), got {text!r}", field="per_step")
+    value, own_unit = float(match.group(1)), match.group(2)
+    if not (math.isfinite(value) and value > 0):
+        raise ScenarioError(f"--per-step must be > 0, got {text!r}", field="per_step")
+    if own_unit is not None:
+        if unit is None:
+            raise ScenarioError(
+                f"--per-step {text} has a unit but the raster's is not known; add "
+                "--hazard-unit s|min|h (the unit the raster's times are written in)",
+                field="per_step")
+        value = value * HAZARD_UNITS[own_unit] / HAZARD_UNITS[unit]
+    offset = None
+    raw = getattr(args, "hazard_offset", None)
+    if raw is not None:
+        parts = str(raw).split(",")
+        try:
+            dx, dy = (int(p) for p in parts)
+        except ValueError:
+            raise ScenarioError(f"--hazard-offset is DX,DY in whole cells (e.g. 10,5), got "
+                                f"{raw!r}", field="hazard_offset") from None
+        if dx < 0 or dy < 0:
+            raise ScenarioError(f"--hazard-offset must be >= 0 in both axes, got {raw!r}",
+                                field="hazard_offset")
+        offset = (dx, dy)
+    seconds = None if unit is None else value * HAZARD_UNITS[unit]
+    return HazardOptions(files, unit, value, offset, seconds)
+
+
+def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
+    grid = data.get("grid")
+    if isinstance(grid, dict):
+        walls = grid.get("walls")
+        if isinstance(walls, list) and walls and all(isinstance(r, str) for r in walls):
+            return len(walls), len(walls[0])
+        w, h = grid.get("width"), grid.get("height")
+        if isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0:
+            return h, w
+    raise ScenarioError("a hazard raster needs the scenario's grid size: give grid.walls, "
+                        "grid.width and grid.height, or --map", field="grid")
+
+
+def _read_raster(path: str) -> Any:
+    suffix = Path(path).suffix.lower()
+    if suffix in (".tif", ".tiff"):
+        from caplan.geotiff import read_geotiff
+
+        return read_geotiff(path)
+    from caplan.esri import read_esri_ascii
+
+    return read_esri_ascii(path)
+
+
+def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, Any]:
+    """Append each ``--hazard`` raster to ``data["hazards"]`` as an inline arrival array.
+
+    Without an offset the raster must be the map's size; with one it must fit inside the map.
+    When the grid has a ``resolution``, the raster's cell size must equal it.
+    """
+    if not options.files:
+        return data
+    height, width = _grid_shape(data)
+    hazards = list(data.get("hazards") or [])
+    grid = data.get("grid") or {}
+    resolution = grid.get("resolution") if isinstance(grid, dict) else None
+    for name in options.files:
+        raster = _read_raster(name)
+        rows, cols = raster.shape
+        if isinstance(resolution, int | float) and not math.isclose(
+                raster.cellsize, float(resolution), rel_tol=1e-6):
+            raise ScenarioError(
+                f"{name}: cells are {raster.cellsize:g} wide but the map's resolution is "
+                f"{resolution:g}; caplan does not resample", field="hazard")
+        arrival = raster.arrival_rows()
+        if options.offset is None:
+            if (rows, cols) != (height, width):
+                raise ScenarioError(
+                    f"{name} is {cols} x {rows} cells but the map is {width} x {height}; caplan "
+                    "does not resample (give --hazard-offset DX,DY to place a smaller raster)",
+                    field="hazard")
+        else:
+            dx, dy = options.offset
+            if dx + cols > width or dy + rows > height:
+                raise ScenarioError(
+                    f"{name} ({cols} x {rows}) at offset {dx},{dy} reaches column "
+                    f"{dx + cols - 1}, row {dy + rows - 1}, outside the {width} x {height} map",
+                    field="hazard_offset")
+            full: list[list[float | None]] = [[None] * width for _ in range(height)]
+            for r, row in enumerate(arrival):
+                full[dy + r][dx:dx + cols] = row
+            arrival = full
+        hazards.append({"id": Path(name).stem, "arrival": arrival, "per_step": options.per_step})
+    return {**data, "hazards": hazards}
+
+
+# --- output ---------------------------------------------------------------------------------
+
+
+def emit_text(text: str, out: str | None = None) -> None:
+    """Print ``text``; also write it to ``out`` when given."""
+    if out:
+        Path(out).write_text(text, encoding="utf-8")
+    sys.stdout.write(text)
 
 
 def emit_json(payload: Any, out: str | None = None, *, indent: int | None = 2) -> None:
     """Print ``payload`` as JSON; also write it to ``out`` when given."""
-    text = json.dumps(payload, indent=indent)
-    if out:
-        Path(out).write_text(text + "\n", encoding="utf-8")
-    sys.stdout.write(text + "\n")
+    emit_text(json.dumps(payload, indent=indent) + "\n", out)
