@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import httpx
 import numpy as np
 import pytest
 
@@ -300,3 +303,58 @@ def test_progress_bar_only_on_a_terminal() -> None:
     slow_to_show = ProgressBar(_Terminal(), delay=3600.0)
     slow_to_show(1, 2)
     assert not slow_to_show.shown
+
+
+# -- the service ------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def server() -> Iterator[str]:
+    from benchmarks.load import Server
+
+    with Server(env={"CAPLAN_WARM_UP": "0"}) as running:
+        yield running.url
+
+
+def test_service_render_png(server: str, scene: Scene) -> None:
+    answer = httpx.post(f"{server}/v1/render", json=scenario(), timeout=60)
+    assert answer.status_code == 200, answer.text
+    assert answer.headers["content-type"] == "image/png"
+    assert answer.content == draw_figure(scene).data  # the same figure as the CLI's
+    at = httpx.post(f"{server}/v1/render", params={"at": 2, "planner": "exact_time",
+                                                   "width": 400}, json=scenario(), timeout=60)
+    assert at.status_code == 200
+    assert Image.open(io.BytesIO(at.content)).size[0] == 400
+
+
+@pytest.mark.parametrize(
+    ("params", "body", "field"),
+    [
+        ({"planner": "astar"}, scenario(), "planner"),
+        ({"at": -1}, scenario(), "at"),
+        ({"compare": "adaptive,nope"}, scenario(), "compare"),
+        ({}, scenario(start=[99, 0]), "start"),
+        ({}, [1, 2], None),
+    ],
+)
+def test_service_render_bad_input_is_422(server: str, params: dict[str, Any], body: Any,
+                                         field: str | None) -> None:
+    answer = httpx.post(f"{server}/v1/render", params=params, json=body, timeout=60)
+    assert answer.status_code == 422, answer.text
+    error = answer.json()["error"]
+    assert error["field"] == field
+    assert error["message"]
+
+
+def test_service_without_viz_is_501(tmp_path: Path) -> None:
+    from benchmarks.load import Server
+
+    # A Pillow that fails to import shadows the real one in the server's process only.
+    (tmp_path / "PIL").mkdir()
+    (tmp_path / "PIL" / "__init__.py").write_text("raise ImportError('no Pillow here')\n")
+    path = os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])
+    with Server(env={"CAPLAN_WARM_UP": "0", "PYTHONPATH": path}) as running:
+        answer = httpx.post(f"{running.url}/v1/render", json=scenario(), timeout=60)
+        assert httpx.get(f"{running.url}/healthz", timeout=10).status_code == 200
+    assert answer.status_code == 501
+    error = answer.json()["error"]
+    assert error["code"] == "VIZ_MISSING"
+    assert 'pip install "caplan[viz]"' in error["message"]

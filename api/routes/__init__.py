@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from . import health, plan, plugins, predict
+from . import health, plan, plugins, predict, render
 
 __all__ = ["ROUTERS"]
 
@@ -16,4 +16,5 @@ ROUTERS: list[APIRouter] = [
     predict.router,
     plugins.router,
     health.router,
+    render.router,
 ]

@@ -11,6 +11,7 @@ imports this package.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -35,6 +36,9 @@ __all__ = [
 ]
 
 INSTALL_HINT = 'pip install "caplan[viz]"'
+
+# matplotlib promises no thread safety; planning runs in parallel, drawing one figure at a time.
+_DRAWING = threading.Lock()
 
 
 class VizUnavailable(CaplanError):
@@ -87,7 +91,8 @@ def render_png(
     _check_at(at)
     scene = _scene(scenario, planner, compare, name=name, registry=registry, limits=limits,
                    timeout=timeout, progress=progress)
-    return draw_figure(scene, at=at, width_px=width_px)
+    with _DRAWING:
+        return draw_figure(scene, at=at, width_px=width_px)
 
 
 def render_gif(

@@ -1,0 +1,87 @@
+"""``POST /v1/render``: the figure of a scenario's run, as ``image/png``.
+
+Body: a scenario, as for ``/v1/plan``. Query: ``planner`` (like ``caplan plan --planner``),
+``compare`` (several planners on one figure), ``at`` (the state at that time step) and
+``width`` in pixels. Without the ``viz`` extra the service answers 501 VIZ_MISSING.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Query, Request
+from fastapi.responses import Response
+
+from caplan.errors import PlanningTimeout, ScenarioError
+from caplan.render import INSTALL_HINT, VizUnavailable, parse_planners, render_png, require_viz
+
+from ..body import parse_json, read_body
+from ..deps import ServiceDep
+from ..errors import ERROR_RESPONSES, ErrorBody, error_response
+from ..examples import openapi_examples
+from ..openapi import json_body
+from ..service import Service
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/v1", tags=["pictures"])
+
+PNG = "image/png"
+
+Planner = Literal["adaptive", "exact_time", "exact_length"]
+
+
+def _render_job(raw: bytes, service: Service, deadline: float, planner: str | None,
+                compare: tuple[str, ...] | None, at: int | None, width: int) -> bytes:
+    data: Any = parse_json(raw, service.settings.max_json_depth)
+    if not isinstance(data, dict):
+        raise ScenarioError(f"a scenario is a JSON object, got {type(data).__name__}")
+    left = deadline - time.monotonic()
+    if left <= 0:
+        raise PlanningTimeout("planning did not finish within the deadline")
+    image = render_png(data, planner=planner, compare=compare, at=at,
+                       registry=service.registry, limits=service.settings.limits(),
+                       timeout=left, width_px=width)
+    return image.data
+
+
+@router.post(
+    "/render",
+    response_class=Response,
+    responses={
+        **ERROR_RESPONSES,
+        200: {"content": {PNG: {}}, "description": "the figure, a PNG"},
+        501: {"model": ErrorBody,
+              "description": f"VIZ_MISSING: the service was installed without {INSTALL_HINT}"},
+    },
+    summary="Draw a scenario's run as a PNG figure",
+    openapi_extra=json_body("Scenario", openapi_examples()),
+)
+async def render_route(
+    request: Request,
+    service: ServiceDep,
+    planner: Annotated[Planner | None, Query(description="override scenario.planner.name")] = None,
+    compare: Annotated[
+        str | None,
+        Query(description="comma-separated planners drawn on one figure, e.g. "
+                          "adaptive,exact_time,exact_length"),
+    ] = None,
+    at: Annotated[int | None, Query(ge=0, description="draw the state at this time step")] = None,
+    width: Annotated[int, Query(ge=200, le=2000, description="image width, pixels")] = 800,
+) -> Response:
+    """The figure ``caplan render`` draws: grid, obstacles by occupancy time, routes, plans."""
+    try:
+        require_viz()
+    except VizUnavailable as exc:
+        return error_response(501, exc.code, exc.message, None)
+    if planner is not None and compare is not None:
+        raise ScenarioError("give either planner or compare, not both", field="compare")
+    chosen = parse_planners(compare) if compare is not None else None
+    raw = await read_body(request, service.settings.max_body_bytes)
+    pool = service.pool
+    png = await pool.run(
+        lambda deadline: _render_job(raw, service, deadline, planner, chosen, at, width),
+        pool.deadline(),
+    )
+    return Response(content=png, media_type=PNG)
