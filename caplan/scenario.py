@@ -139,7 +139,7 @@ class Grid(_Model):
                 x = next(i for i, ch in enumerate(row) if ch in bad)
                 raise PydanticCustomError(
                     "invalid_grid",
-                    "row {row}, column {col}: character {char!r} is not one of . G S (passable) "
+                    "row {row}, column {col}: character '{char}' is not one of . G S (passable) "
                     "or @ O T W (wall)",
                     {"row": y, "col": x, "char": row[x]},
                 )
@@ -319,8 +319,22 @@ class Scenario(_Model):
         return self
 
 
+_EVENT_TAGS = frozenset({"add_obstacle", "move_goal"})
+
+
+def _user_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
+    """The path as the user wrote it: a discriminated union adds its tag to the path
+    (``events[0].move_goal.at``), which is not a key of the input."""
+    return tuple(
+        part
+        for i, part in enumerate(loc)
+        if not (i >= 2 and loc[i - 2] == "events" and isinstance(loc[i - 1], int)
+                and part in _EVENT_TAGS)
+    )
+
+
 def _describe(err: Any) -> dict[str, Any]:
-    field = format_loc(tuple(err["loc"]))
+    field = format_loc(_user_loc(tuple(err["loc"])))
     detail: dict[str, Any] = {"field": field or None, "message": err["msg"], "type": err["type"]}
     if "input" in err and not isinstance(err["input"], dict | list):
         detail["value"] = err["input"]

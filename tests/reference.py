@@ -14,6 +14,7 @@ from caplan. Each function reads the SPEC the long way round:
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ BLOCKED = set("@OTW")
 PASSABLE = set(".GS")
 
 
-# -- reading the scenario ------------------------------------------------------------------------
+# -- reading the scenario --------------------------------------------------------------------------
 
 
 def exact(value: Any) -> Fraction:
@@ -223,7 +224,7 @@ class Timeline:
         return self.final
 
 
-# -- the robot ------------------------------------------------------------------------------------
+# -- the robot -------------------------------------------------------------------------------------
 
 
 def move_ok(tl: Timeline, p: Cell, q: Cell, t: int, corner_cutting: bool) -> bool:
@@ -337,7 +338,7 @@ def astar_static(
     return None
 
 
-# -- the independent safety check -----------------------------------------------------------------
+# -- the independent safety check ------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -379,4 +380,4 @@ def check_trajectory(
 
 def trajectory_length(trajectory: Iterable[Sequence[int]]) -> float:
     pts = [tuple(p) for p in trajectory]
-    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:], strict=False))
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts))

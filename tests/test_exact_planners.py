@@ -263,10 +263,11 @@ def test_verified_agrees_with_the_checker_under_surprises(
     # What the planner knew from t = 0 it always respected.
     assert check_trajectory(sc, res.trajectory, include_events=False) is None
     if res.status == "reached":
-        goals = [(0, tuple(sc["goal"]))] + sorted(  # stable: same-time moves keep their order
+        moved = sorted(  # stable: moves at the same time keep their order
             ((ev["at"], tuple(ev["goal"])) for ev in sc["events"] if ev["type"] == "move_goal"),
             key=lambda ag: ag[0],
         )
+        goals = [(0, tuple(sc["goal"])), *moved]
         t_end = len(res.trajectory) - 1
         current = [g for at, g in goals if at <= t_end][-1]
         assert res.trajectory[-1] == current

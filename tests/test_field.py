@@ -19,6 +19,7 @@ from reference import Timeline, exact, hazard_steps
 import caplan
 from caplan.field import NEVER
 
+
 def cases(n: int) -> settings:
     return settings(
         max_examples=n,
@@ -181,7 +182,7 @@ def test_predict_equals_automaton(sc: dict[str, Any], t: int) -> None:
     assert np.array_equal(got, np.array(ref.at(t), dtype=bool))
 
 
-# -- hand-made cases the random ones might miss ------------------------------------------------------
+# -- hand-made cases the random ones might miss ----------------------------------------------------
 
 
 def _sc(rows: list[str], obstacle: dict[str, Any], **extra: Any) -> dict[str, Any]:
