@@ -5,7 +5,7 @@ ones that break the schema (negative); every response is checked: no 5xx, a stat
 declares, the declared content type, a body that matches the declared schema.
 
     python -m benchmarks.fuzz                      # long run: 2000 examples per operation and mode
-    python -m benchmarks.fuzz --examples 100       # what the test suite runs (tests/api/test_fuzz.py)
+    python -m benchmarks.fuzz --examples 60        # the size tests/api/test_fuzz.py runs
     python -m benchmarks.fuzz --url http://127.0.0.1:8000
 
 The run is bounded (examples per operation, and a wall-clock budget); the server is a real
@@ -39,6 +39,7 @@ class FuzzReport:
     cases: int = 0
     failures: list[dict[str, Any]] = field(default_factory=list)
     status_counts: dict[str, int] = field(default_factory=dict)
+    skipped: list[str] = field(default_factory=list)  # operation and mode with nothing to generate
     seconds: float = 0.0
 
 
@@ -58,6 +59,52 @@ def _checks() -> list[Callable[..., Any]]:
     ]
 
 
+def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
+                    examples: int, seed: int, stop_at: float, session: Any) -> None:
+    """``examples`` cases of one operation in one generation mode, recorded in ``report``."""
+    import requests
+    from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import seed as hypothesis_seed
+    from hypothesis.errors import Unsatisfiable
+    from schemathesis import GenerationMode
+
+    checks = _checks()
+    strategy = operation.as_strategy(generation_mode=GenerationMode(mode))
+
+    @hypothesis_seed(seed)
+    @settings(
+        max_examples=examples,
+        deadline=None,
+        database=None,
+        phases=[Phase.explicit, Phase.generate],  # no shrinking: failures are recorded
+        suppress_health_check=list(HealthCheck),
+    )
+    @given(case=strategy)
+    def one(case: Any) -> None:
+        if time.monotonic() > stop_at:
+            return
+        report.cases += 1
+        where = {"operation": operation.label, "mode": mode}
+        try:
+            response = case.call(base_url=url, session=session, timeout=60)
+        except requests.RequestException as exc:
+            report.failures.append({**where, "error": repr(exc)})
+            return
+        key = str(response.status_code)
+        report.status_counts[key] = report.status_counts.get(key, 0) + 1
+        try:
+            case.validate_response(response, checks=checks)
+        except Exception as exc:  # a check failed: keep it and go on
+            report.failures.append(
+                {**where, "status": response.status_code, "error": str(exc)[:2000]}
+            )
+
+    try:
+        one()
+    except Unsatisfiable:  # nothing to break, e.g. negative cases of GET /healthz
+        report.skipped.append(f"{operation.label} ({mode})")
+
+
 def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.0,
          modes: tuple[str, ...] = ("positive", "negative")) -> FuzzReport:
     """Run ``examples`` generated cases per operation and mode against ``url``; collect failures.
@@ -66,53 +113,23 @@ def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.
     """
     import requests
     import schemathesis
-    from hypothesis import HealthCheck, Phase, given, seed as hypothesis_seed, settings
-    from schemathesis import GenerationMode
+    from schemathesis.core.result import Ok
 
     schema = schemathesis.openapi.from_url(f"{url}/openapi.json")
-    operations = [result.ok() for result in schema.get_all_operations()]
-    report = FuzzReport(url=url, operations=[op.label for op in operations])
-    checks = _checks()
+    report = FuzzReport(url=url, operations=[])
+    operations = []
+    for result in schema.get_all_operations():
+        if isinstance(result, Ok):
+            operations.append(result.ok())
+            report.operations.append(result.ok().label)
+        else:  # the document itself is wrong: that is a failure too
+            report.failures.append({"operation": None, "error": str(result.err())[:2000]})
     session = requests.Session()
     began = time.monotonic()
-
     for operation in operations:
         for mode in modes:
-            strategy = operation.as_strategy(generation_mode=GenerationMode(mode))
-
-            @hypothesis_seed(seed)
-            @settings(
-                max_examples=examples,
-                deadline=None,
-                database=None,
-                phases=[Phase.explicit, Phase.generate],  # no shrinking: failures are recorded
-                suppress_health_check=list(HealthCheck),
-            )
-            @given(case=strategy)
-            def one(case: Any) -> None:
-                if time.monotonic() - began > budget_s:
-                    return
-                report.cases += 1
-                try:
-                    response = case.call(base_url=url, session=session, timeout=60)
-                except requests.RequestException as exc:
-                    report.failures.append(
-                        {"operation": operation.label, "mode": mode, "error": repr(exc)}
-                    )
-                    return
-                key = str(response.status_code)
-                report.status_counts[key] = report.status_counts.get(key, 0) + 1
-                try:
-                    case.validate_response(response, checks=checks)
-                except Exception as exc:  # a check failed: keep it and go on
-                    report.failures.append({
-                        "operation": operation.label,
-                        "mode": mode,
-                        "status": response.status_code,
-                        "error": str(exc)[:2000],
-                    })
-
-            one()
+            _fuzz_operation(operation, mode, url, report, examples=examples, seed=seed,
+                            stop_at=began + budget_s, session=session)
     report.seconds = round(time.monotonic() - began, 1)
     return report
 

@@ -7,8 +7,8 @@ Everything stays on the loopback interface and stops by itself (a duration and a
     python -m benchmarks.load --url http://127.0.0.1:8000   # against a server already running
 
 It prints one JSON report: plans/s, latency p50/p95/p99 (ms), errors, the server's peak memory
-(RSS of the server process and its workers, sampled every 100 ms) and the CPU the load generator
-itself used - on a 2-core machine the clients compete with the server for the same cores.
+(RSS of the server process and its workers from /proc, sampled every 100 ms) and the CPU the load
+generator itself used - on a 2-core machine the clients compete with the server for the cores.
 
 ``Server`` (a ``caplan serve`` subprocess on a free loopback port) is also used by the service's
 hardening tests and by ``benchmarks.fuzz``.
@@ -31,7 +31,6 @@ import time
 from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
 
 import httpx
 
@@ -56,19 +55,28 @@ def free_port() -> int:
         return int(sock.getsockname()[1])
 
 
-def rss_tree(pid: int) -> int:
-    """Resident memory (bytes) of process ``pid`` and all its descendants; 0 once it is gone."""
-    import psutil
+def _children(pid: int) -> list[int]:
+    found: list[int] = []
+    for task in Path(f"/proc/{pid}/task").glob("*/children"):
+        with contextlib.suppress(OSError):
+            found += [int(c) for c in task.read_text().split()]
+    return found
 
-    try:
-        root = psutil.Process(pid)
-        procs = [root, *root.children(recursive=True)]
-    except psutil.NoSuchProcess:
-        return 0
-    total = 0
-    for proc in procs:
-        with contextlib.suppress(psutil.NoSuchProcess, psutil.AccessDenied):
-            total += int(proc.memory_info().rss)
+
+def _rss(pid: int) -> int:
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        pages = int(Path(f"/proc/{pid}/statm").read_text().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE")
+    return 0
+
+
+def rss_tree(pid: int) -> int:
+    """Resident memory (bytes) of process ``pid`` and all its descendants (Linux /proc)."""
+    total, todo = 0, [pid]
+    while todo:
+        current = todo.pop()
+        total += _rss(current)
+        todo += _children(current)
     return total
 
 
@@ -253,17 +261,14 @@ def run_load(url: str, *, clients: int = 32, duration_s: float = 60.0,
              max_requests: int = 1_000_000, scenarios: str = "paper-*.json",
              server_pid: int | None = None, workers: int | None = None) -> LoadReport:
     """Drive ``url`` with ``clients`` concurrent clients; stop after ``duration_s`` or the cap."""
-    import psutil
-
     bodies = paper_scenarios(scenarios)
-    me = psutil.Process()
-    cpu_before = me.cpu_times()
+    cpu_before = os.times()
     sampler = MemorySampler(server_pid) if server_pid else None
     with sampler or contextlib.nullcontext():
         latencies, errors, elapsed = asyncio.run(
             _load(url, bodies, clients, duration_s, max_requests)
         )
-    cpu_after = me.cpu_times()
+    cpu_after = os.times()
     cpu_s = (cpu_after.user - cpu_before.user) + (cpu_after.system - cpu_before.system)
     every = sorted(v for values in latencies.values() for v in values)
     done = len(every) + len(errors)
@@ -301,7 +306,8 @@ def _target(args: argparse.Namespace) -> Iterator[tuple[str, int | None]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.load", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.load",
+                                     description=__doc__.split("\n")[0])
     parser.add_argument("--clients", type=int, default=32)
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of load")
     parser.add_argument("--workers", type=int, default=2, help="caplan serve --workers")
