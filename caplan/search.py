@@ -5,183 +5,86 @@ when ``T[q] <= limit``, where ``limit`` is
 
 * the horizon, fixed for the whole search (``flowing=False``): the paper's A* on the map predicted
   at ``t + Ts``. Obstacles only grow, so a cell free at the horizon is free at every earlier time
-  and the robot may take any prefix of the path safely;
+  and the robot may take any prefix of the path safely. For the 8-connected robot this static
+  search runs as Jump Point Search (``caplan.jps``), exact with and without corner cutting;
 * the arrival time ``t0 + steps`` itself (``flowing=True``): the time-flowing search of the
   earliest-arrival planner.
 
 ``search_labels`` keeps labels (cell, arrival time, length) for the shortest path in time.
 
-Both kernels are resumable: they stop after ``budget`` expansions and are called again by the
-Python loop, which checks the deadline between calls. That is how planning stays cooperative
-without the compiled loop ever reading a clock.
+The compiled loops (``caplan.astar``, ``caplan.jps``) work on the field padded with a blocked
+border and on per-thread buffers reused from search to search, so setting up a search costs a
+copy of the field and nothing per cell. They are resumable: they stop after ``budget``
+expansions and are called again by the Python loop, which checks the deadline between calls.
+That is how planning stays cooperative without the compiled loop ever reading a clock.
 """
 
 from __future__ import annotations
 
+import itertools
+import threading
 import time
 from dataclasses import dataclass
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from caplan._jit import njit
+from caplan.astar import (
+    H_ARRAY,
+    H_CHEBYSHEV,
+    H_EUCLIDEAN,
+    H_MANHATTAN,
+    H_OCTILE,
+    H_ZERO,
+    astar_cells,
+    label_search,
+)
 from caplan.errors import PlanningTimeout
+from caplan.jps import jps_cells
+from caplan.plugin import HeuristicPlugin
 from caplan.world import Moves
 
-__all__ = ["SearchOutcome", "search_cells", "search_labels"]
+__all__ = [
+    "KernelHeuristic",
+    "SearchOutcome",
+    "kernel_heuristic",
+    "search_cells",
+    "search_labels",
+]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
+Method = Literal["auto", "astar", "jps"]
 
-_BIG = np.int64(2**62)
 _PAUSED, _FOUND, _EXHAUSTED = 0, 1, 2
 _BUDGET = 1 << 16  # expansions between deadline checks (a few milliseconds)
+_NO_ARRAY = np.zeros(1, dtype=np.float64)
 
 
-@njit
-def _heap_push(k1, k2, items, meta, a, b, item):  # type: ignore[no-untyped-def]
-    """Push onto the binary heap in (k1, k2, items); meta[0] is its size."""
-    i = meta[0]
-    meta[0] = i + 1
-    while i > 0:
-        up = (i - 1) >> 1
-        if k1[up] < a or (k1[up] == a and k2[up] <= b):
-            break
-        k1[i] = k1[up]
-        k2[i] = k2[up]
-        items[i] = items[up]
-        i = up
-    k1[i] = a
-    k2[i] = b
-    items[i] = item
+@dataclass(frozen=True)
+class KernelHeuristic:
+    """A built-in norm the kernels compute themselves: no (cells,) array per goal."""
+
+    kind: int  # one of caplan.astar.H_*
+    scale: float = 1.0
 
 
-@njit
-def _heap_pop(k1, k2, items, meta):  # type: ignore[no-untyped-def]
-    top = items[0]
-    n = meta[0] - 1
-    meta[0] = n
-    if n > 0:
-        a = k1[n]
-        b = k2[n]
-        it = items[n]
-        i = 0
-        while True:
-            child = 2 * i + 1
-            if child >= n:
-                break
-            right = child + 1
-            if right < n and (k1[right] < k1[child] or (k1[right] == k1[child] and k2[right] < k2[child])):
-                child = right
-            if k1[child] < a or (k1[child] == a and k2[child] < b):
-                k1[i] = k1[child]
-                k2[i] = k2[child]
-                items[i] = items[child]
-                i = child
-            else:
-                break
-        k1[i] = a
-        k2[i] = b
-        items[i] = it
-    return top
+_BUILTIN_KINDS = {
+    "octile": H_OCTILE,
+    "euclidean": H_EUCLIDEAN,
+    "chebyshev": H_CHEBYSHEV,
+    "manhattan": H_MANHATTAN,
+    "zero": H_ZERO,
+}
 
 
-@njit
-def _astar_cells(occ, width, height, dx, dy, cost, corners, h, flowing, horizon, t0, max_time,
-                 goal, g, steps, parent, closed, k1, k2, items, meta, budget):  # type: ignore[no-untyped-def]
-    """meta: heap size, expanded, found cell (-1), cut by max_time (0/1)."""
-    n_moves = dx.shape[0]
-    done = 0
-    while meta[0] > 0:
-        if done >= budget:
-            return 0
-        c = _heap_pop(k1, k2, items, meta)
-        if closed[c]:
-            continue
-        closed[c] = True
-        meta[1] += 1
-        done += 1
-        if c == goal:
-            meta[2] = c
-            return 1
-        cy = c // width
-        cx = c - cy * width
-        s_next = steps[c] + 1
-        t_next = t0 + s_next
-        if flowing and t_next > max_time:
-            meta[3] = 1
-            continue
-        limit = t_next if flowing else horizon
-        for k in range(n_moves):
-            nx = cx + dx[k]
-            ny = cy + dy[k]
-            if nx < 0 or nx >= width or ny < 0 or ny >= height:
-                continue
-            q = ny * width + nx
-            if closed[q] or occ[q] <= limit:
-                continue
-            if corners[k] and (occ[cy * width + nx] <= limit or occ[ny * width + cx] <= limit):
-                continue
-            ng = g[c] + cost[k]
-            if flowing:
-                if s_next < steps[q] or (s_next == steps[q] and ng < g[q] - 1e-12):
-                    steps[q] = s_next
-                    g[q] = ng
-                    parent[q] = c
-                    _heap_push(k1, k2, items, meta, s_next + h[q], ng, q)
-            elif ng < g[q] - 1e-12:
-                steps[q] = s_next
-                g[q] = ng
-                parent[q] = c
-                _heap_push(k1, k2, items, meta, ng + h[q], h[q], q)
-    return 2
-
-
-@njit
-def _label_search(occ, width, height, dx, dy, cost, corners, h, t0, max_time, goal, best_time,
-                  lab_cell, lab_time, lab_len, lab_parent, k1, k2, items, meta, budget):  # type: ignore[no-untyped-def]
-    """meta: heap size, expanded, found label (-1), cut by max_time, labels used."""
-    n_moves = dx.shape[0]
-    done = 0
-    while meta[0] > 0:
-        if done >= budget:
-            return 0
-        lab = _heap_pop(k1, k2, items, meta)
-        c = lab_cell[lab]
-        t = lab_time[lab]
-        if t >= best_time[c]:
-            continue  # an earlier-settled label here is no longer and no later: dominated
-        best_time[c] = t
-        meta[1] += 1
-        done += 1
-        if c == goal:
-            meta[2] = lab
-            return 1
-        tn = t + 1
-        if tn > max_time:
-            meta[3] = 1
-            continue
-        cy = c // width
-        cx = c - cy * width
-        for k in range(n_moves):
-            nx = cx + dx[k]
-            ny = cy + dy[k]
-            if nx < 0 or nx >= width or ny < 0 or ny >= height:
-                continue
-            q = ny * width + nx
-            if tn >= best_time[q] or occ[q] <= tn:
-                continue
-            if corners[k] and (occ[cy * width + nx] <= tn or occ[ny * width + cx] <= tn):
-                continue
-            nl = lab_len[lab] + cost[k]
-            m = meta[4]
-            meta[4] = m + 1
-            lab_cell[m] = q
-            lab_time[m] = tn
-            lab_len[m] = nl
-            lab_parent[m] = lab
-            _heap_push(k1, k2, items, meta, nl + h[q], float(tn), m)
-    return 2
+def kernel_heuristic(plugin: HeuristicPlugin, scale: float = 1.0) -> KernelHeuristic | None:
+    """The in-kernel form of a built-in heuristic plugin, or None (use its array)."""
+    cls = type(plugin)
+    if cls.__module__ != "caplan.plugins.heuristics" or cls.name not in _BUILTIN_KINDS:
+        return None
+    return KernelHeuristic(_BUILTIN_KINDS[cls.name], float(scale))
 
 
 @dataclass(frozen=True)
@@ -191,12 +94,135 @@ class SearchOutcome:
     time_cut: bool  # the search gave up on labels beyond max_time
 
 
-def _grow(arr: npt.NDArray[np.generic], need: int) -> npt.NDArray[np.generic]:
-    if len(arr) >= need:
-        return arr
-    out = np.empty(max(need, 2 * len(arr)), dtype=arr.dtype)
+class _Workspace:
+    """Per-thread buffers; a cell's entries count only where ``seen == gen`` (or ``done``)."""
+
+    def __init__(self) -> None:
+        self.cells = 0
+        self.gen = 0
+        self.seen = np.zeros(0, dtype=np.int32)
+        self.done = np.zeros(0, dtype=np.int32)
+        self.g = np.zeros(0)
+        self.steps = np.zeros(0, dtype=np.int64)
+        self.parent = np.zeros(0, dtype=np.int32)
+        self.k1 = np.zeros(1024)
+        self.k2 = np.zeros(1024)
+        self.items = np.zeros(1024, dtype=np.int64)
+        self.lab_cell = np.zeros(1024, dtype=np.int64)
+        self.lab_time = np.zeros(1024, dtype=np.int64)
+        self.lab_len = np.zeros(1024)
+        self.lab_parent = np.zeros(1024, dtype=np.int64)
+
+    def begin(self, cells: int) -> int:
+        if cells > self.cells:
+            self.cells = cells
+            self.seen = np.zeros(cells, dtype=np.int32)
+            self.done = np.zeros(cells, dtype=np.int32)
+            self.g = np.empty(cells)
+            self.steps = np.empty(cells, dtype=np.int64)
+            self.parent = np.empty(cells, dtype=np.int32)
+            self.gen = 0
+        self.gen += 1
+        if self.gen >= 2**31 - 1:
+            self.seen[:] = 0
+            self.done[:] = 0
+            self.gen = 1
+        return self.gen
+
+    def heap(self, need: int) -> None:
+        if len(self.k1) < need:
+            size = max(need, 2 * len(self.k1))
+            self.k1 = _grown(self.k1, size)
+            self.k2 = _grown(self.k2, size)
+            self.items = _grown(self.items, size)
+
+    def labels(self, need: int) -> None:
+        if len(self.lab_cell) < need:
+            size = max(need, 2 * len(self.lab_cell))
+            self.lab_cell = _grown(self.lab_cell, size)
+            self.lab_time = _grown(self.lab_time, size)
+            self.lab_len = _grown(self.lab_len, size)
+            self.lab_parent = _grown(self.lab_parent, size)
+
+
+
+
+_Arr = TypeVar("_Arr", bound=npt.NDArray[Any])
+
+
+def _grown(arr: _Arr, size: int) -> _Arr:
+    out = np.empty(size, dtype=arr.dtype)
     out[: len(arr)] = arr
-    return out
+    return out  # type: ignore[return-value]
+
+
+_local = threading.local()
+
+
+def _workspace() -> _Workspace:
+    ws: _Workspace | None = getattr(_local, "ws", None)
+    if ws is None:
+        ws = _Workspace()
+        _local.ws = ws
+    return ws
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The field padded with a border of T = 0, and the moves as flat offsets into it."""
+
+    occ: IntArray
+    pad: int
+    pwidth: int
+    width: int
+    steps: IntArray
+    side_a: IntArray
+    side_b: IntArray
+
+    def flat(self, cell: tuple[int, int]) -> int:
+        return (cell[1] + self.pad) * self.pwidth + cell[0] + self.pad
+
+    def xy(self, cells: list[int]) -> IntArray:
+        flat = np.asarray(cells[::-1], dtype=np.int64)
+        return np.stack([flat % self.pwidth - self.pad, flat // self.pwidth - self.pad], axis=1)
+
+
+def _grid(occupancy: IntArray, moves: Moves) -> _Grid:
+    height, width = occupancy.shape
+    pad = max(1, int(np.max(np.abs(moves.offsets))) if len(moves.dx) else 1)
+    pwidth = width + 2 * pad
+    occ = np.zeros((height + 2 * pad, pwidth), dtype=np.int64)
+    occ[pad : pad + height, pad : pad + width] = occupancy
+    dx = np.asarray(moves.dx, dtype=np.int64)
+    dy = np.asarray(moves.dy, dtype=np.int64)
+    return _Grid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth)
+
+
+def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]:
+    if isinstance(h, KernelHeuristic):
+        return h.kind, h.scale, _NO_ARRAY
+    return H_ARRAY, 1.0, np.ascontiguousarray(h, dtype=np.float64).reshape(-1)
+
+
+_UNIT_MOORE = {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy}
+
+
+def _jps_corner_rule(moves: Moves) -> bool | None:
+    """Corner cutting allowed (True) / not (False) if JPS fits these moves, else None."""
+    if len(moves.dx) != 8 or set(zip(moves.dx.tolist(), moves.dy.tolist(), strict=True)) != (
+        _UNIT_MOORE
+    ):
+        return None
+    diagonal = (moves.dx != 0) & (moves.dy != 0)
+    expect = np.where(diagonal, np.sqrt(2.0), 1.0)
+    if not np.allclose(moves.length, expect, rtol=0, atol=1e-12):
+        return None
+    checked = moves.check_corners[diagonal]
+    if checked.all():
+        return False
+    if not checked.any():
+        return True
+    return None
 
 
 def _check_deadline(deadline: float | None) -> None:
@@ -204,15 +230,20 @@ def _check_deadline(deadline: float | None) -> None:
         raise PlanningTimeout("planning did not finish within the deadline")
 
 
-def _cells_to_xy(cells: list[int], width: int) -> IntArray:
-    flat = np.asarray(cells[::-1], dtype=np.int64)
-    return np.stack([flat % width, flat // width], axis=1)
+def _interpolate(points: IntArray) -> IntArray:
+    """Cells between consecutive jump points (each pair on one straight or diagonal line)."""
+    out = [points[:1]]
+    for a, b in itertools.pairwise(points):
+        n = int(np.max(np.abs(b - a)))
+        step = np.sign(b - a)
+        out.append(a + step * np.arange(1, n + 1)[:, None])
+    return np.concatenate(out).astype(np.int64)
 
 
 def search_cells(
     occupancy: IntArray,
     moves: Moves,
-    h: FloatArray,
+    h: FloatArray | KernelHeuristic,
     start: tuple[int, int],
     goal: tuple[int, int],
     *,
@@ -222,33 +253,46 @@ def search_cells(
     max_time: int = 2**62,
     deadline: float | None = None,
     budget: int = _BUDGET,
+    method: Method = "auto",
 ) -> SearchOutcome:
     """A* from ``start`` to ``goal`` on the occupancy-time field (see the module docstring).
 
     Frozen mode minimises path length; flowing mode minimises arrival time (ties: length).
+    ``h`` is the heuristic: an array over the grid, or a ``KernelHeuristic``. ``method``
+    "auto" takes JPS for a frozen search with the 8-connected robot, A* otherwise; "jps" where
+    JPS does not fit raises ``ValueError``.
     """
-    height, width = occupancy.shape
-    occ = np.ascontiguousarray(occupancy.ravel())
-    n = occ.size
-    g = np.full(n, np.inf)
-    steps = np.full(n, _BIG, dtype=np.int64)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    s = start[1] * width + start[0]
-    goal_idx = goal[1] * width + goal[0]
-    cap = 1024
-    k1, k2 = np.empty(cap), np.empty(cap)
-    items = np.empty(cap, dtype=np.int64)
-    meta = np.array([0, 0, -1, 0], dtype=np.int64)
-    g[s], steps[s] = 0.0, 0
-    k1[0], k2[0], items[0], meta[0] = h[s], 0.0, s, 1
-    n_moves = len(moves.dx)
+    width = int(occupancy.shape[1])
+    grid = _grid(occupancy, moves)
+    hkind, hscale, harr = _heuristic(h)
+    corner_rule = None if flowing or method == "astar" else _jps_corner_rule(moves)
+    if method == "jps" and corner_rule is None:
+        raise ValueError("jump point search needs a frozen search with the 8 unit moves")
+    ws = _workspace()
+    gen = ws.begin(grid.occ.size)
+    s = grid.flat(start)
+    goal_idx = grid.flat(goal)
+    ws.heap(16)
+    ws.g[s] = 0.0
+    ws.steps[s] = 0
+    ws.parent[s] = -1
+    ws.seen[s] = gen
+    ws.k1[0], ws.k2[0], ws.items[0] = 0.0, 0.0, s
+    meta = np.array([1, 0, -1, 0], dtype=np.int64)
+    n_moves = 8 if corner_rule is not None else len(moves.dx)
     while True:
-        need = int(meta[0]) + budget * n_moves + 1
-        k1, k2, items = _grow(k1, need), _grow(k2, need), _grow(items, need)  # type: ignore[assignment]
-        status = _astar_cells(occ, width, height, moves.dx, moves.dy, moves.length,
-                              moves.check_corners, h, flowing, horizon, t0, max_time, goal_idx,
-                              g, steps, parent, closed, k1, k2, items, meta, budget)
+        ws.heap(int(meta[0]) + budget * n_moves + 1)
+        if corner_rule is not None:
+            status = jps_cells(grid.occ, grid.pwidth, grid.pad, width, corner_rule, hkind,
+                               hscale, harr, goal[0], goal[1], horizon, goal_idx, gen, ws.seen,
+                               ws.done, ws.g, ws.parent, ws.k1, ws.k2, ws.items, meta, budget)
+        else:
+            status = astar_cells(grid.occ, grid.pwidth, grid.pad, width, grid.steps, moves.dx,
+                                 moves.dy, moves.length, grid.side_a, grid.side_b,
+                                 moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
+                                 flowing, horizon, t0, max_time, goal_idx, gen, ws.seen,
+                                 ws.done, ws.g, ws.steps, ws.parent, ws.k1, ws.k2, ws.items,
+                                 meta, budget)
         if status != _PAUSED:
             break
         _check_deadline(deadline)
@@ -257,14 +301,17 @@ def search_cells(
         return SearchOutcome(None, expanded, time_cut)
     chain = [goal_idx]
     while chain[-1] != s:
-        chain.append(int(parent[chain[-1]]))
-    return SearchOutcome(_cells_to_xy(chain, width), expanded, time_cut)
+        chain.append(int(ws.parent[chain[-1]]))
+    path = grid.xy(chain)
+    if corner_rule is not None:
+        path = _interpolate(path)
+    return SearchOutcome(path, expanded, time_cut)
 
 
 def search_labels(
     occupancy: IntArray,
     moves: Moves,
-    h: FloatArray,
+    h: FloatArray | KernelHeuristic,
     start: tuple[int, int],
     goal: tuple[int, int],
     *,
@@ -282,32 +329,28 @@ def search_labels(
     the model but never needed: a cell free at t is free at every earlier time, so arriving
     earlier at the same length is never worse.
     """
-    height, width = occupancy.shape
-    occ = np.ascontiguousarray(occupancy.ravel())
-    n = occ.size
-    best_time = np.full(n, _BIG, dtype=np.int64)
-    cap = 1024
-    lab_cell = np.empty(cap, dtype=np.int64)
-    lab_time = np.empty(cap, dtype=np.int64)
-    lab_len = np.empty(cap)
-    lab_parent = np.empty(cap, dtype=np.int64)
-    k1, k2 = np.empty(cap), np.empty(cap)
-    items = np.empty(cap, dtype=np.int64)
-    s = start[1] * width + start[0]
-    goal_idx = goal[1] * width + goal[0]
-    lab_cell[0], lab_time[0], lab_len[0], lab_parent[0] = s, t0, 0.0, -1
-    k1[0], k2[0], items[0] = h[s], float(t0), 0
+    width = int(occupancy.shape[1])
+    grid = _grid(occupancy, moves)
+    hkind, hscale, harr = _heuristic(h)
+    ws = _workspace()
+    gen = ws.begin(grid.occ.size)
+    s = grid.flat(start)
+    goal_idx = grid.flat(goal)
+    ws.heap(16)
+    ws.labels(16)
+    ws.lab_cell[0], ws.lab_time[0], ws.lab_len[0], ws.lab_parent[0] = s, t0, 0.0, -1
+    ws.k1[0], ws.k2[0], ws.items[0] = 0.0, float(t0), 0
     meta = np.array([1, 0, -1, 0, 1], dtype=np.int64)
     n_moves = len(moves.dx)
     while True:
-        need = int(max(meta[0], meta[4])) + budget * n_moves + 1
-        k1, k2, items = _grow(k1, need), _grow(k2, need), _grow(items, need)  # type: ignore[assignment]
-        lab_cell, lab_time = _grow(lab_cell, need), _grow(lab_time, need)  # type: ignore[assignment]
-        lab_len, lab_parent = _grow(lab_len, need), _grow(lab_parent, need)  # type: ignore[assignment]
-        status = _label_search(occ, width, height, moves.dx, moves.dy, moves.length,
-                               moves.check_corners, h, t0, max_time, goal_idx, best_time,
-                               lab_cell, lab_time, lab_len, lab_parent, k1, k2, items, meta,
-                               budget)
+        ws.heap(int(meta[0]) + budget * n_moves + 1)
+        ws.labels(int(meta[4]) + budget * n_moves + 1)
+        status = label_search(grid.occ, grid.pwidth, grid.pad, width, grid.steps, moves.dx,
+                              moves.dy, moves.length, grid.side_a, grid.side_b,
+                              moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
+                              max_time, goal_idx, gen, ws.seen, ws.steps, ws.lab_cell,
+                              ws.lab_time, ws.lab_len, ws.lab_parent, ws.k1, ws.k2, ws.items,
+                              meta, budget)
         if status != _PAUSED:
             break
         _check_deadline(deadline)
@@ -317,6 +360,6 @@ def search_labels(
     chain: list[int] = []
     lab = int(meta[2])
     while lab >= 0:
-        chain.append(int(lab_cell[lab]))
-        lab = int(lab_parent[lab])
-    return SearchOutcome(_cells_to_xy(chain, width), expanded, time_cut)
+        chain.append(int(ws.lab_cell[lab]))
+        lab = int(ws.lab_parent[lab])
+    return SearchOutcome(grid.xy(chain), expanded, time_cut)
