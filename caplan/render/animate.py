@@ -144,12 +144,13 @@ class _Painter:
         draw.fontmode = "1"  # no anti-aliasing: palette images keep exact colours
         for i, route in enumerate(scene.routes):
             self._route(draw, i, route, t)
-        # Robots after every line, the first one largest, so robots on one cell all show.
+        self._markers(draw, t)
+        # Robots after every line and marker, the first one largest, so that robots on one
+        # cell, or on the goal, all show.
         for i, route in enumerate(scene.routes):
             x, y = self.centre(route.position_at(t))
             r = max(3, self.cell) * (1 + 0.45 * (len(scene.routes) - 1 - i))
             draw.ellipse([x - r, y - r, x + r, y + r], fill=self.palette.route(i), outline=_INK)
-        self._markers(draw, t)
         self._text(draw, t)
         return image
 
@@ -182,8 +183,10 @@ class _Painter:
             if ob.appears_at <= t:
                 cx, cy = self.centre(ob.seed.mean(axis=0))
                 text = f"{ob.id}: surprise" if ob.surprise else ob.id
-                draw.text((cx + r, cy - r), text, fill=_INK, font=self.small, anchor="ls",
-                          stroke_width=2, stroke_fill=_FREE)
+                at = (cx + r, cy - r)
+                left, top, right, bottom = draw.textbbox(at, text, font=self.small, anchor="ls")
+                draw.rectangle([left - 2, top - 1, right + 2, bottom + 1], fill=_FREE)
+                draw.text(at, text, fill=_INK, font=self.small, anchor="ls")
         # A frame round the grid, so its edge shows where nothing is drawn.
         w, h = self.cell * scene.width, self.cell * scene.height
         draw.rectangle([self.left - 1, HEADER - 1, self.left + w, HEADER + h], outline=_INK)

@@ -109,7 +109,7 @@ def draw_figure(
     handles: list[object] = []
     for i, route in enumerate(scene.routes):
         label = f"{route.planner}: {summary(route)}" if compare else "executed trajectory"
-        width = 2.4 + 2.2 * (len(scene.routes) - 1 - i)
+        width = 2.4 + 2.6 * (len(scene.routes) - 1 - i)
         handles.append(Line2D([], [], color=route_colour(route.planner, i), lw=width,
                               label=label))
     if not compare:
@@ -253,8 +253,10 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
     if len(traj) > 1:
         # Under comparison, routes nest: the first is the widest, so shared stretches show
         # every colour as stripes instead of the last route hiding the others.
-        width = 2.4 + 2.2 * (layers - 1 - layer)
-        stroke = [patheffects.withStroke(linewidth=width + 1.8, foreground="white")]
+        width = 2.4 + 2.6 * (layers - 1 - layer)
+        # Only the widest gets a white edge; an edge on the others would hide the stripes.
+        stroke = [patheffects.withStroke(linewidth=width + 1.8, foreground="white")] * (
+            layer == 0)
         plot(traj[:, 0], traj[:, 1], color=colour, lw=width, solid_capstyle="round",
              solid_joinstyle="round", path_effects=stroke, zorder=5 + 0.1 * layer)
     replans = [iv.start_time for iv in res.intervals[1:]
