@@ -239,11 +239,6 @@ def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, An
     for name in options.files:
         raster = _read_raster(name)
         rows, cols = raster.shape
-        if isinstance(resolution, int | float) and not math.isclose(
-                raster.cellsize, float(resolution), rel_tol=1e-6):
-            raise ScenarioError(
-                f"{name}: cells are {raster.cellsize:g} wide but the map's resolution is "
-                f"{resolution:g}; caplan does not resample", field="hazard")
         arrival = raster.arrival_rows()
         if options.offset is None:
             if (rows, cols) != (height, width):
@@ -262,6 +257,11 @@ def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, An
             for r, row in enumerate(arrival):
                 full[dy + r][dx:dx + cols] = row
             arrival = full
+        if isinstance(resolution, int | float) and not math.isclose(
+                raster.cellsize, float(resolution), rel_tol=1e-6):
+            raise ScenarioError(
+                f"{name}: cells are {raster.cellsize:g} wide but the map's resolution is "
+                f"{resolution:g}; caplan does not resample", field="hazard")
         hazards.append({"id": Path(name).stem, "arrival": arrival, "per_step": options.per_step})
     return {**data, "hazards": hazards}
 
