@@ -140,11 +140,22 @@ def _import(entry: PluginEntry) -> Any:
     return ep.load()
 
 
+def _what(obj: Any) -> str:
+    """A stable description of what an entry point gave (no memory addresses)."""
+    where = f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', '?')}"
+    if isinstance(obj, type):
+        kinds = [b.__name__ for b in GROUPS.values() if issubclass(obj, b)]
+        return f"class {where}" + (f" (a {kinds[0]})" if kinds else "")
+    if callable(obj):
+        return f"{type(obj).__name__} {where}"
+    return f"a {type(obj).__name__} object"
+
+
 def check_plugin_class(obj: Any, group: str, name: str) -> str | None:
     """Why ``obj`` is not a valid plugin of ``group`` registered as ``name``, or None if it is."""
     base = GROUPS[group]
     if not (isinstance(obj, type) and issubclass(obj, base)):
-        return f"expected a subclass of caplan.plugin.{base.__name__}, got {obj!r}"
+        return f"expected a subclass of caplan.plugin.{base.__name__}, got {_what(obj)}"
     if obj.name and obj.name != name:
         return f"class declares name {obj.name!r} but is registered as {name!r}"
     if not obj.description.strip():
@@ -152,7 +163,10 @@ def check_plugin_class(obj: Any, group: str, name: str) -> str | None:
     if not (isinstance(obj.Params, type) and issubclass(obj.Params, BaseModel)):
         return "Params must be a pydantic BaseModel subclass"
     if obj.api_version != API_VERSION:
-        return f"written for caplan plugin API {obj.api_version}, this caplan speaks {API_VERSION}"
+        return (
+            f"written for caplan plugin API {obj.api_version!r}, this caplan speaks {API_VERSION} "
+            "(update the plugin, or use a caplan that speaks its API)"
+        )
     return None
 
 
