@@ -47,8 +47,10 @@ from caplan.world import Moves
 
 __all__ = [
     "KernelHeuristic",
+    "PaddedGrid",
     "SearchOutcome",
     "kernel_heuristic",
+    "padded_grid",
     "search_cells",
     "search_labels",
 ]
@@ -168,8 +170,12 @@ def _workspace() -> _Workspace:
 
 
 @dataclass(frozen=True)
-class _Grid:
-    """The field padded with a border of T = 0, and the moves as flat offsets into it."""
+class PaddedGrid:
+    """The field padded with a border of T = 0, and the moves as flat offsets into it.
+
+    Build it once with ``padded_grid`` to run many searches on one field without copying it
+    each time (treat the arrays as read only).
+    """
 
     occ: IntArray
     pad: int
@@ -187,7 +193,8 @@ class _Grid:
         return np.stack([flat % self.pwidth - self.pad, flat // self.pwidth - self.pad], axis=1)
 
 
-def _grid(occupancy: IntArray, moves: Moves) -> _Grid:
+def padded_grid(occupancy: IntArray, moves: Moves) -> PaddedGrid:
+    """``occupancy`` (H, W) padded for ``moves``; pass it to the searches instead of the field."""
     height, width = occupancy.shape
     pad = max(1, int(np.max(np.abs(moves.offsets))) if len(moves.dx) else 1)
     pwidth = width + 2 * pad
@@ -195,7 +202,7 @@ def _grid(occupancy: IntArray, moves: Moves) -> _Grid:
     occ[pad : pad + height, pad : pad + width] = occupancy
     dx = np.asarray(moves.dx, dtype=np.int64)
     dy = np.asarray(moves.dy, dtype=np.int64)
-    return _Grid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth)
+    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth)
 
 
 def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]:
@@ -240,8 +247,17 @@ def _interpolate(points: IntArray) -> IntArray:
     return np.concatenate(out).astype(np.int64)
 
 
+def _prepared(occupancy: IntArray | PaddedGrid, moves: Moves) -> PaddedGrid:
+    if isinstance(occupancy, PaddedGrid):
+        if not (np.array_equal(occupancy.side_a, moves.dx)
+                and np.array_equal(occupancy.side_b, moves.dy * occupancy.pwidth)):
+            raise ValueError("this PaddedGrid was built for other moves")
+        return occupancy
+    return padded_grid(occupancy, moves)
+
+
 def search_cells(
-    occupancy: IntArray,
+    occupancy: IntArray | PaddedGrid,
     moves: Moves,
     h: FloatArray | KernelHeuristic,
     start: tuple[int, int],
@@ -262,8 +278,8 @@ def search_cells(
     "auto" takes JPS for a frozen search with the 8-connected robot, A* otherwise; "jps" where
     JPS does not fit raises ``ValueError``.
     """
-    width = int(occupancy.shape[1])
-    grid = _grid(occupancy, moves)
+    grid = _prepared(occupancy, moves)
+    width = grid.width
     hkind, hscale, harr = _heuristic(h)
     corner_rule = None if flowing or method == "astar" else _jps_corner_rule(moves)
     if method == "jps" and corner_rule is None:
@@ -309,7 +325,7 @@ def search_cells(
 
 
 def search_labels(
-    occupancy: IntArray,
+    occupancy: IntArray | PaddedGrid,
     moves: Moves,
     h: FloatArray | KernelHeuristic,
     start: tuple[int, int],
@@ -329,8 +345,8 @@ def search_labels(
     the model but never needed: a cell free at t is free at every earlier time, so arriving
     earlier at the same length is never worse.
     """
-    width = int(occupancy.shape[1])
-    grid = _grid(occupancy, moves)
+    grid = _prepared(occupancy, moves)
+    width = grid.width
     hkind, hscale, harr = _heuristic(h)
     ws = _workspace()
     gen = ws.begin(grid.occ.size)
