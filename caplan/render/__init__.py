@@ -56,8 +56,9 @@ def require_viz() -> None:
         except ImportError:
             missing.append("Pillow" if module == "PIL" else module)
     if missing:
+        verb = "are" if len(missing) > 1 else "is"
         raise VizUnavailable(
-            f"rendering needs {' and '.join(missing)}, which is not installed: {INSTALL_HINT}"
+            f"rendering needs {' and '.join(missing)}, which {verb} not installed: {INSTALL_HINT}"
         )
 
 

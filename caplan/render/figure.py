@@ -127,6 +127,9 @@ def draw_figure(
                               mec=INK, ms=9, label=f"robot at t={at}"))
     handles.append(Line2D([], [], ls="", marker="s", mfc="white", mec=INK, ms=8, label="start"))
     handles.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec=INK, ms=12, label="goal"))
+    if len(scene.goals) > 1:
+        handles.append(Line2D([], [], ls="", marker="*", mfc="white", mec=INK, ms=12,
+                              label="goal before it moved"))
     handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.0, label="obstacle seed"))
     surprises = [o for o in scene.obstacles if o.surprise and (at is None or o.appears_at <= at)]
     if surprises:
@@ -189,9 +192,11 @@ def draw_figure(
 
     for since, goal in scene.goals:
         final = since == scene.goals[-1][0] or (at is not None and scene.goal_at(at) == goal)
+        # Unclipped: a start or goal in a corner of the grid stays whole.
         ax.plot(*goal, ls="", marker="*", ms=16, mfc=GOAL if final else "white", mec=INK,
-                mew=1.0, zorder=8)
-    ax.plot(*scene.start, ls="", marker="s", ms=9, mfc="white", mec=INK, mew=1.2, zorder=8)
+                mew=1.0, zorder=8, clip_on=False)
+    ax.plot(*scene.start, ls="", marker="s", ms=9, mfc="white", mec=INK, mew=1.2, zorder=8,
+            clip_on=False)
 
     ax.set_title(_title(scene, at), fontsize=10.5)
     fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=8.5,
@@ -277,7 +282,8 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
                 bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
     if at is not None:
         x, y = route.position_at(at)
-        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=7)
+        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=7,
+             clip_on=False)
     hit = res.verified.first_collision
     if hit is not None and (at is None or hit.time <= at):
         plot(*hit.cell, ls="", marker="X", ms=12, mfc=colour, mec=INK, zorder=9)
