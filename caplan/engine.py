@@ -161,8 +161,7 @@ class _Run:
             if self.t >= self.world.max_time:
                 status, message = "time_limit", f"not at the goal by max_time={self.world.max_time}"
                 break
-            if self.deadline is not None and time.monotonic() > self.deadline:
-                raise PlanningTimeout("planning did not finish within the deadline")
+            self._check_deadline()
             began = time.perf_counter()
             proposal = self.propose()
             self.planning_s += time.perf_counter() - began
@@ -179,8 +178,10 @@ class _Run:
             executed = min(proposal.step, len(proposal.path) - 1,
                            int(min(self.next_event_time() - self.t, 2**62)))
             self._record(proposal, executed)
+            self._check_deadline()
             self.remaining_plan = proposal.path[executed:]
             collided = self._execute(proposal.path[1 : executed + 1])
+            self._check_deadline()
             if collided:
                 status = "collision"
                 message = f"a surprise obstacle reached the robot at {list(self.pos)}, t={self.t}"
@@ -188,8 +189,13 @@ class _Run:
             self.learn()
         return self._result(status, message)
 
+    def _check_deadline(self) -> None:
+        # Also between the O(path) steps after a search: a path of 10^5 moves takes seconds.
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise PlanningTimeout("planning did not finish within the deadline")
+
     def _record(self, proposal: _Proposal, executed: int) -> None:
-        plan = [] if proposal.path is None else [(int(x), int(y)) for x, y in proposal.path]
+        plan = [] if proposal.path is None else [(x, y) for x, y in proposal.path.tolist()]
         interval = Interval(
             start_time=self.t,
             step=proposal.step,
@@ -207,7 +213,9 @@ class _Run:
         """Move the robot through the true world; True if it is hit."""
         truth = self.world.true_field
         corner_cutting = self.world.scenario.robot.corner_cutting
-        for x, y in moves:
+        for i, (x, y) in enumerate(moves):
+            if i & 4095 == 4095:
+                self._check_deadline()
             px, py = self.pos
             self.t += 1
             self.pos = (int(x), int(y))
@@ -224,6 +232,7 @@ class _Run:
     def _result(self, status: Status, message: str | None) -> Result:
         traj = np.asarray(self.trajectory, dtype=np.float64)
         length = float(np.hypot(*np.diff(traj, axis=0).T).sum()) if len(traj) > 1 else 0.0
+        self._check_deadline()
         return Result(
             status=status,
             arrival_time=self.t if status == "reached" else None,
