@@ -13,6 +13,7 @@ from types import ModuleType
 
 from caplan.errors import ScenarioError
 from caplan.result import Result
+from caplan.scenario import Grid
 
 __all__ = ["JSON", "available", "choose", "render"]
 
@@ -75,12 +76,16 @@ def choose(fmt: str | None, accept: str | None) -> str:
     return JSON
 
 
-def render(result: Result, fmt: str) -> tuple[str, str]:
-    """The body and media type of ``result`` in ``fmt`` (a name ``choose`` returned)."""
+def render(result: Result, fmt: str, grid: Grid) -> tuple[str, str]:
+    """The body and media type of ``result`` in ``fmt`` (a name ``choose`` returned).
+
+    ``grid`` gives the exporters the frame (row 0 is north), as ``caplan plan --format`` does.
+    """
     if fmt == JSON:
         return result.model_dump_json(), _JSON_TYPE
     module = _exports()
     if module is None:  # pragma: no cover - choose() only offers what is there
         raise ScenarioError(f"format {fmt!r} is not installed", field="format")
-    text = module.export_result(result, fmt)
+    georef = module.Georef.from_grid(grid) if hasattr(module, "Georef") else None
+    text = module.export_result(result, fmt, georef=georef)
     return str(text), available()[fmt]

@@ -14,6 +14,7 @@ from caplan.engine import IntervalCallback, run
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.grid import walls_rows
 from caplan.result import Result
+from caplan.scenario import Scenario, load_scenario
 from caplan.world import World
 
 from .body import parse_json
@@ -36,14 +37,16 @@ def _scenario_data(raw: bytes, service: Service) -> Any:
     return data
 
 
-def plan_job(raw: bytes, service: Service, deadline: float) -> Result:
-    data = _scenario_data(raw, service)
-    return plan(
-        data,
+def plan_job(raw: bytes, service: Service, deadline: float) -> tuple[Scenario, Result]:
+    """The validated scenario (exports need its grid) and its result."""
+    scenario = load_scenario(_scenario_data(raw, service))
+    result = plan(
+        scenario,
         registry=service.registry,
         limits=service.settings.limits(),
         timeout=_remaining(deadline),
     )
+    return scenario, result
 
 
 def prepare_job(raw: bytes, service: Service) -> World:

@@ -13,6 +13,7 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from pydantic import BaseModel
 
+from caplan.result import Result
 from caplan.scenario import Scenario
 
 __all__ = ["install_openapi", "json_body"]
@@ -21,7 +22,7 @@ __all__ = ["install_openapi", "json_body"]
 def _component_models() -> list[type[BaseModel]]:
     from .models import IntervalLine, PredictRequest, ResultLine, StreamErrorLine
 
-    return [Scenario, PredictRequest, IntervalLine, ResultLine, StreamErrorLine]
+    return [Scenario, PredictRequest, Result, IntervalLine, ResultLine, StreamErrorLine]
 
 
 def json_body(schema: str, examples: dict[str, dict[str, Any]]) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response, StreamingResponse
 
 from caplan.errors import CaplanError
-from caplan.result import Interval, Result
+from caplan.result import Interval
 
 from .. import formats
 from ..body import read_body
@@ -42,10 +42,25 @@ router = APIRouter(prefix="/v1", tags=["planning"])
 NDJSON = "application/x-ndjson"
 
 
+def _plan_answers() -> dict[int | str, dict[str, Any]]:
+    """The 200 answer in each format ``caplan.exports`` offers (JSON alone without it)."""
+    result = {"$ref": "#/components/schemas/Result"}
+    content: dict[str, Any] = {"application/json": {"schema": result}}
+    for name, media in formats.available().items():
+        if name == formats.JSON:
+            continue
+        if media == "application/json":  # e.g. ros-path: JSON, but not the result
+            content[media] = {"schema": {"anyOf": [result, {"type": "object"}]}}
+        else:
+            content.setdefault(media, {"schema": {"type": "string"}})
+    text = "the result (SPEC section 6); other formats with ?format= or Accept"
+    return {200: {"description": text, "content": content}, **ERROR_RESPONSES}
+
+
 @router.post(
     "/plan",
-    response_model=Result,
-    responses=ERROR_RESPONSES,
+    response_class=Response,
+    responses=_plan_answers(),
     summary="Plan and simulate a scenario",
     openapi_extra=json_body("Scenario", openapi_examples()),
 )
@@ -54,7 +69,11 @@ async def plan_route(
     service: ServiceDep,
     fmt: Annotated[
         str | None,
-        Query(alias="format", description="answer format; default json (or from Accept)"),
+        Query(
+            alias="format",
+            description="answer format; default json (or from Accept)",
+            json_schema_extra={"enum": list(formats.available())},
+        ),
     ] = None,
 ) -> Response:
     """The result of SPEC section 6. "No path" is a 200 with ``status: no_path``."""
@@ -62,7 +81,8 @@ async def plan_route(
     raw = await read_body(request, service.settings.max_body_bytes)
 
     def job(deadline: float) -> tuple[str, str]:
-        return formats.render(plan_job(raw, service, deadline), chosen)
+        scenario, result = plan_job(raw, service, deadline)
+        return formats.render(result, chosen, scenario.grid)
 
     text, media = await service.pool.run(job, service.pool.deadline())
     return Response(content=text, media_type=media)
