@@ -125,11 +125,10 @@ class _Painter:
         idx[occupied] = self.bands[occupied]
         idx[scene.walls] = _WALL
         big = np.repeat(np.repeat(idx, self.cell, axis=0), self.cell, axis=1)
-        for ob in scene.obstacles:
-            if ob.surprise and ob.appears_at <= t:
-                mask = (ob.occupancy <= t) & ~scene.walls
-                big_mask = np.repeat(np.repeat(mask, self.cell, axis=0), self.cell, axis=1)
-                big[big_mask & self.stripes] = _FREE
+        if scene.surprise_field is not None:
+            mask = (scene.surprise_field <= t) & ~scene.walls
+            big_mask = np.repeat(np.repeat(mask, self.cell, axis=0), self.cell, axis=1)
+            big[big_mask & self.stripes] = _FREE
         return big
 
     def frame(self, t: int) -> Image.Image:

@@ -12,6 +12,7 @@ import io
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from matplotlib import patheffects
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -26,7 +27,7 @@ from PIL import Image
 
 from caplan.field import NEVER
 from caplan.render.outline import mask_outline
-from caplan.render.scene import Route, Scene, active_interval
+from caplan.render.scene import ObstacleInfo, Route, Scene, active_interval
 from caplan.render.style import (
     GOAL,
     INK,
@@ -165,36 +166,29 @@ def draw_figure(
     bar.locator = MaxNLocator(integer=True, nbins=min(8, field_levels(end)))
     bar.update_ticks()
 
-    # Obstacles: every seed outlined; a surprise's extent dashed; each labelled once.
-    shown_until = end if at is None else at
-    for ob in scene.obstacles:
-        if at is not None and ob.appears_at > at:
-            continue
-        seed = np.zeros(scene.walls.shape, dtype=np.bool_)
-        seed[ob.seed[:, 1], ob.seed[:, 0]] = True
-        _outline(ax, seed, style="solid", width=0.9, z=4)
-        if ob.surprise:
-            extent = (ob.occupancy <= shown_until) & ~scene.walls
-            _outline(ax, extent, style="dashed", width=1.2, z=4)
-            text = f"{ob.id}: surprise at t={ob.appears_at}"
-        elif ob.appears_at > 0:
-            text = f"{ob.id} (from t={ob.appears_at})"
-        else:
-            text = ob.id
-        cx, cy = ob.seed.mean(axis=0)
-        ax.annotate(text, (cx, cy), xytext=(7, 7), textcoords="offset points", fontsize=8,
-                    zorder=9, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                                    "alpha": 0.85})
+    # Obstacles: seeds outlined, surprises' extents dashed, each obstacle labelled once.
+    shown = [ob for ob in scene.obstacles if at is None or ob.appears_at <= at]
+    seeds = np.zeros(scene.walls.shape, dtype=np.bool_)
+    for ob in shown:
+        seeds[ob.seed[:, 1], ob.seed[:, 0]] = True
+    _outline(ax, seeds, style="solid", width=0.9, z=4)
+    if scene.surprise_field is not None:
+        extent = (scene.surprise_field <= (end if at is None else at)) & ~scene.walls
+        _outline(ax, extent, style="dashed", width=1.2, z=4)
+    if len(shown) <= MAX_LABELS:
+        _label_obstacles(ax, scene, shown, fig.get_size_inches())
 
     for i, route in enumerate(scene.routes):
         _draw_route(ax, route, route_colour(route.planner, i), at=at,
                     plans=not compare, ticks=not compare, layer=i, layers=len(scene.routes))
 
-    for since, goal in scene.goals:
-        final = since == scene.goals[-1][0] or (at is not None and scene.goal_at(at) == goal)
+    until = scene.end_time if at is None else at
+    goals = [(since, goal) for since, goal in scene.goals if since <= until]
+    for n, (_, goal) in enumerate(goals):
+        current = n == len(goals) - 1
         # Unclipped: a start or goal in a corner of the grid stays whole.
-        ax.plot(*goal, ls="", marker="*", ms=16, mfc=GOAL if final else "white", mec=INK,
-                mew=1.0, zorder=8, clip_on=False)
+        ax.plot(*goal, ls="", marker="*", ms=16, mfc=GOAL if current else "white", mec=INK,
+                mew=1.0, zorder=8 if current else 7.9, clip_on=False)
     ax.plot(*scene.start, ls="", marker="s", ms=9, mfc="white", mec=INK, mew=1.2, zorder=8,
             clip_on=False)
 
@@ -213,6 +207,47 @@ def draw_figure(
     # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
     Image.fromarray(rgba[:, :, :3].copy()).save(buf, format="PNG", optimize=True)
     return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
+
+
+MAX_LABELS = 40  # more obstacles than this: labels would only cover the grid
+
+
+def _label_obstacles(ax: Axes, scene: Scene, shown: list[ObstacleInfo],
+                     size_in: npt.NDArray[np.float64]) -> None:
+    """Name each obstacle beside its seed, moving a label round its seed to avoid the others.
+
+    Sizes are estimated (about 6 px a character at 8 pt), which is enough to keep labels of
+    nearby seeds apart without a second layout pass.
+    """
+    grid_w = (float(size_in[0]) - 1.75) * DPI
+    cell = grid_w / scene.width
+    placed: list[tuple[float, float, float, float]] = []
+    pt = DPI / 72.0
+    for ob in shown:
+        if ob.surprise:
+            text = f"{ob.id}: surprise at t={ob.appears_at}"
+        elif ob.appears_at > 0:
+            text = f"{ob.id} (from t={ob.appears_at})"
+        else:
+            text = ob.id
+        cx, cy = (float(v) for v in ob.seed.mean(axis=0))
+        w, h = 6.2 * len(text) + 6, 14.0
+        ax_px, ay_px = cx * cell, cy * cell  # y grows downwards, like the grid's rows
+        offsets = [(7.0, 7.0), (7.0, -16.0), (-7.0 - w / pt, 7.0), (-7.0 - w / pt, -16.0)]
+        if ax_px + 7 * pt + w > grid_w:  # it would run off the right edge: try left first
+            offsets = offsets[2:] + offsets[:2]
+        choice = offsets[0]
+        for dx, dy in offsets:
+            box = (ax_px + dx * pt, ay_px - dy * pt - h, ax_px + dx * pt + w, ay_px - dy * pt)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
+                       for b in placed):
+                choice = (dx, dy)
+                break
+        dx, dy = choice
+        placed.append((ax_px + dx * pt, ay_px - dy * pt - h, ax_px + dx * pt + w, ay_px - dy * pt))
+        ax.annotate(text, (cx, cy), xytext=choice, textcoords="offset points", fontsize=8,
+                    zorder=9, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
+                                    "alpha": 0.85})
 
 
 def _title(scene: Scene, at: int | None) -> str:

@@ -18,7 +18,7 @@ import numpy.typing as npt
 from caplan.core import PLANNERS, prepare
 from caplan.engine import run
 from caplan.errors import PlanningTimeout, ScenarioError
-from caplan.field import obstacle_occupancy
+from caplan.field import NEVER
 from caplan.limits import InputLimits
 from caplan.registry import Registry
 from caplan.result import Interval, Result
@@ -47,7 +47,6 @@ class ObstacleInfo:
 
     id: str
     seed: IntArray  # (n, 2) of (x, y)
-    occupancy: IntArray  # T of this obstacle alone, NEVER where it never reaches
     appears_at: int
     surprise: bool  # added by an event: the planner learned of it only at ``appears_at``
 
@@ -74,6 +73,7 @@ class Scene:
     name: str
     walls: BoolGrid
     field: IntArray  # the true occupancy time T, surprises included
+    surprise_field: IntArray | None  # T of the obstacles added by events alone
     obstacles: tuple[ObstacleInfo, ...]
     has_hazards: bool
     start: Cell
@@ -145,18 +145,19 @@ def build_scene(
         if progress is not None:
             progress(i + 1, len(planners))
     assert world is not None, "at least one planner"
-    obstacles = [
-        ObstacleInfo(o.id, o.seed, obstacle_occupancy(o, world.walls), o.appears_at, False)
-        for o in world.known_obstacles
-    ] + [
-        ObstacleInfo(a.obstacle.id, a.obstacle.seed, a.occupancy, a.at, True)
-        for a in world.arrivals
-    ]
+    obstacles = [ObstacleInfo(o.id, o.seed, o.appears_at, False) for o in world.known_obstacles]
+    obstacles += [ObstacleInfo(a.obstacle.id, a.obstacle.seed, a.at, True) for a in world.arrivals]
+    surprise_field = None
+    if world.arrivals:
+        surprise_field = np.full(world.walls.shape, NEVER, dtype=np.int64)
+        for arrival in world.arrivals:
+            np.minimum(surprise_field, arrival.occupancy, out=surprise_field)
     goals = [(0, model.goal)] + [(g.at, g.goal) for g in world.goal_changes]
     return Scene(
         name=name or model.name or "scenario",
         walls=world.walls,
         field=world.true_field,
+        surprise_field=surprise_field,
         obstacles=tuple(obstacles),
         has_hazards=world.hazard_field is not None,
         start=model.start,
