@@ -97,14 +97,20 @@ class Paper(StepPolicyPlugin):
         live = self._drop_swallowed(live, t)
         considered: set[str] = set()
 
+        # Reduction 1 excludes an obstacle from the whole step computation (the paper: "the
+        # rest of the obstacles are excluded") when no segment joining it to another crosses the
+        # path; Vr then counts only the obstacles left. A lone obstacle has no pairs: it counts.
+        if len(live) >= 2:
+            times.extend(self._pair_times(live, t, ctx, considered))
+        else:
+            considered.update(o.id for o in live)
+
         for o in live:
+            if o.id not in considered:
+                continue
             delay = max(0, o.appears_at - t)
             gap = max(0.0, math.dist((rx, ry), o.centroid) - o.radius(max(t, o.appears_at)))
             times.append(delay + gap / 2.0 / float(o.rate))
-            considered.add(o.id)
-
-        if len(live) >= 2:
-            times.extend(self._pair_times(live, t, ctx, considered))
 
         if ctx.hazard_occupancy is not None:
             arrival = int(ctx.hazard_occupancy[ry, rx])
