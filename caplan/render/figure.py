@@ -147,7 +147,9 @@ def draw_figure(
     fig = Figure(figsize=_figure_size(scene, legend_rows, width_px), dpi=DPI, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    ax.imshow(field_rgb(scene.field, scene.walls, end, at), interpolation="nearest",
+    # "auto": cells of 3 px or more are sharp blocks of their exact colour; smaller ones (big
+    # grids) are filtered rather than decimated, so thin walls do not vanish.
+    ax.imshow(field_rgb(scene.field, scene.walls, end, at), interpolation="auto",
               origin="upper")
     ax.set_xlim(-0.5, scene.width - 0.5)
     ax.set_ylim(scene.height - 0.5, -0.5)
