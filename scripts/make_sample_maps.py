@@ -14,6 +14,8 @@ same bytes. The files:
   ``NODATA_value`` (walls and cells beyond 9 m: never) and rows wrapped every 10 values.
 - ``room.json`` - a robot in the west room that must leave through the door; the map comes in
   through ``grid.ros``.
+- ``turtlebot3.json`` - a robot crossing the TurtleBot3 world, to run with
+  ``--map ../shared/data/ros/turtlebot3_world/map.yaml`` (the grid in the file is a stand-in).
 - ``flatland-crossing.json`` - a robot crossing the 100 x 100 FARSITE flatland grid (30 m
   cells) west to east, south of the ignition, to run with the fire raster in
   ``../shared/data/farsite/`` (see the README).
@@ -109,7 +111,16 @@ def main() -> None:
         "start": [2, 60],
         "goal": [97, 60],
     }
-    for name, scenario in (("room.json", room), ("flatland-crossing.json", flatland)):
+    turtlebot = {
+        "name": "across the TurtleBot3 world",
+        "description": "run with --map ../shared/data/ros/turtlebot3_world/map.yaml (384 x 384 "
+        "at 0.05 m); the grid below only stands in until --map replaces it",
+        "grid": {"width": 384, "height": 384},
+        "start": [150, 190],
+        "goal": [240, 190],
+    }
+    for name, scenario in (("room.json", room), ("turtlebot3.json", turtlebot),
+                           ("flatland-crossing.json", flatland)):
         (out / name).write_text(json.dumps(scenario, indent=2) + "\n", encoding="utf-8")
     print(f"wrote sample maps to {out}")
 

@@ -84,7 +84,7 @@ def test_sample_maps_script_reproduces_the_committed_files(tmp_path: Path) -> No
                     "--out", str(tmp_path)], check=True, capture_output=True)
     committed = REPO / "examples" / "maps"
     for name in ("sample_room.yaml", "sample_room.pgm", "sample_smoke.asc", "room.json",
-                 "flatland-crossing.json"):
+                 "turtlebot3.json", "flatland-crossing.json"):
         assert (tmp_path / name).read_bytes() == (committed / name).read_bytes(), name
 
 
