@@ -95,7 +95,7 @@ def test_write_then_read_gives_the_same_grid(tmp_path: Path) -> None:
     write_ros_map(tmp_path / "m.yaml", walls, resolution=0.1, origin=(1.5, -2.0, 0.25),
                   unknown=unknown)
     for reading in ("humble", "jazzy"):
-        ros = load_ros_map(tmp_path / "m.yaml", reading=reading)  # type: ignore[arg-type]
+        ros = load_ros_map(tmp_path / "m.yaml", reading=reading)
         np.testing.assert_array_equal(ros.cells == OCCUPIED, walls)
         np.testing.assert_array_equal(ros.cells == UNKNOWN, unknown)
         assert ros.meta.resolution == 0.1 and ros.meta.origin == (1.5, -2.0, 0.25)
