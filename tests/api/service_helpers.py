@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any
 
 import httpx
-
 from caplan.api.app import create_app
 from caplan.api.settings import Settings
 

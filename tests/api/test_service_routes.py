@@ -6,12 +6,11 @@ import json
 from typing import Any
 
 import pytest
+from service_helpers import EXAMPLES_DIR, ClientFactory, example
 
 import caplan
 from caplan.grid import walls_rows
 from caplan.registry import discover
-
-from service_helpers import EXAMPLES_DIR, ClientFactory, example
 
 pytestmark = pytest.mark.anyio
 
@@ -48,11 +47,13 @@ async def test_plan_equals_library(make_client: ClientFactory, name: str) -> Non
 async def test_stream_lines_are_the_intervals_then_the_result(make_client: ClientFactory) -> None:
     scenario = example("paper-fig2-four-obstacles-one-added")
     expected = caplan.plan(scenario).model_dump(mode="json")
-    async with make_client() as client:
-        async with client.stream("POST", "/v1/plan/stream", json=scenario) as r:
-            assert r.status_code == 200
-            assert r.headers["content-type"].startswith("application/x-ndjson")
-            lines = [json.loads(line) async for line in r.aiter_lines() if line]
+    async with (
+        make_client() as client,
+        client.stream("POST", "/v1/plan/stream", json=scenario) as r,
+    ):
+        assert r.status_code == 200
+        assert r.headers["content-type"].startswith("application/x-ndjson")
+        lines = [json.loads(line) async for line in r.aiter_lines() if line]
     *intervals, last = lines
     assert [line["type"] for line in intervals] == ["interval"] * len(expected["intervals"])
     assert [line["index"] for line in intervals] == list(range(len(intervals)))
@@ -77,6 +78,7 @@ async def test_stream_failure_after_start_is_an_error_line(
     make_client: ClientFactory, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from caplan.api.routes import plan as plan_routes
+
     from caplan.engine import run
     from caplan.errors import PlanningTimeout
 
