@@ -33,7 +33,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="GIF only: at most this many frames; longer runs are subsampled "
                         "(default 200)")
     parser.add_argument("--width", type=int, default=None,
-                        help="image width in pixels (default 800 for PNG, 600 for GIF)")
+                        help="image width in pixels (default 800 for PNG, 640 for GIF)")
     parser.add_argument("--map", dest="map_path", help="a MovingAI .map file to use as the grid")
     parser.add_argument("--timeout", type=float, default=None, help="planning deadline, seconds")
 
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
 
             image = render_gif(scenario, planner=args.planner, compare=compare,
                                max_frames=args.frames, name=name or Path(args.scenario).stem,
-                               timeout=args.timeout, width_px=args.width or 600, progress=bar)
+                               timeout=args.timeout, width_px=args.width or 640, progress=bar)
     finally:
         bar.close()
     try:

@@ -106,7 +106,7 @@ def render_gif(
     registry: Registry | None = None,
     limits: InputLimits | None = None,
     timeout: float | None = None,
-    width_px: int = 600,
+    width_px: int = 640,
     progress: Progress | None = None,
 ) -> RenderedImage:
     """Plan ``scenario`` and animate it step by step as a GIF of at most ``max_frames``."""

@@ -33,6 +33,7 @@ from caplan.render.style import (
 __all__ = ["Palette", "draw_frame", "draw_gif", "frame_layout"]
 
 DEFAULT_FRAMES = 200
+GIF_WIDTH = 640  # a 100-cell grid at 6 px a cell, a 200-cell one at 3
 STEP_MS = 80
 HOLD_MS = 1500  # the last frame stays up so the result can be read
 SURPRISE_MS = 700  # a frame where a surprise appears stays up a little
@@ -79,7 +80,9 @@ def _palette(scene: Scene) -> Palette:
     return Palette(colours, band0)
 
 
-def frame_layout(scene: Scene, width_px: int = 600) -> tuple[CellGeometry, int, tuple[int, int]]:
+def frame_layout(
+    scene: Scene, width_px: int = GIF_WIDTH
+) -> tuple[CellGeometry, int, tuple[int, int]]:
     """Where cells go in a frame: the geometry of cell centres, the cell size, the frame size."""
     cell = int(max(1, min(24, (width_px - 2 * MARGIN) // scene.width)))
     grid_w, grid_h = cell * scene.width, cell * scene.height
@@ -222,7 +225,9 @@ class _Painter:
             draw.text((x, top + 13), "striped: surprise", fill=_INK, font=self.small)
 
 
-def draw_frame(scene: Scene, t: int, *, width_px: int = 600) -> tuple[Image.Image, CellGeometry]:
+def draw_frame(
+    scene: Scene, t: int, *, width_px: int = GIF_WIDTH
+) -> tuple[Image.Image, CellGeometry]:
     """One frame of the animation (a palette image) and where its cells are."""
     painter = _Painter(scene, width_px)
     return painter.frame(t), painter.geometry
@@ -232,7 +237,7 @@ def draw_gif(
     scene: Scene,
     *,
     max_frames: int = DEFAULT_FRAMES,
-    width_px: int = 600,
+    width_px: int = GIF_WIDTH,
     progress: Progress | None = None,
 ) -> RenderedImage:
     """Animate ``scene`` from t = 0 to its end; long runs are subsampled to ``max_frames``."""
