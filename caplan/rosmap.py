@@ -135,7 +135,8 @@ class RosMap:
 
     def grid(self, unknown: UnknownAs = "wall") -> dict[str, Any]:
         """A scenario ``grid`` object: rows of ``@``/``.`` plus ``resolution`` and ``origin``."""
-        rows = ["".join("@" if v else "." for v in row) for row in self.walls(unknown).tolist()]
+        chars = np.where(self.walls(unknown), np.uint8(ord("@")), np.uint8(ord(".")))
+        rows = [row.tobytes().decode("ascii") for row in chars.astype(np.uint8)]
         return {
             "walls": rows,
             "resolution": self.meta.resolution,

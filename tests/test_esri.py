@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from caplan import prepare
 from caplan.errors import ScenarioError
@@ -170,3 +172,28 @@ def test_geotiff_without_rasterio_says_how_to_install(monkeypatch: pytest.Monkey
     monkeypatch.setitem(sys.modules, "rasterio", None)  # import rasterio now fails
     with pytest.raises(ScenarioError, match=r"pip install 'caplan\[geo\]'"):
         read_geotiff(tmp_path / "any.tif")
+
+
+_finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
+
+
+@settings(deadline=None, max_examples=60)
+@given(
+    rows=st.integers(1, 6),
+    cols=st.integers(1, 6),
+    data=st.data(),
+    per_line=st.one_of(st.none(), st.integers(1, 7)),
+    nodata=st.sampled_from([-9999.0, -1.0, 0.0, 1e30]),
+)
+def test_any_raster_survives_format_then_parse(
+    rows: int, cols: int, data: st.DataObject, per_line: int | None, nodata: float
+) -> None:
+    cells = data.draw(st.lists(st.one_of(st.none(), _finite.filter(lambda v: v != nodata)),
+                               min_size=rows * cols, max_size=rows * cols))
+    values = np.array([np.nan if v is None else v for v in cells]).reshape(rows, cols)
+    raster = Raster(values=values, xll=data.draw(_finite), yll=data.draw(_finite),
+                    cellsize=data.draw(st.floats(1e-3, 1e3)), nodata=nodata)
+    back = parse_esri_ascii(format_esri_ascii(raster, per_line=per_line))
+    np.testing.assert_array_equal(back.values, values)
+    assert (back.xll, back.yll, back.cellsize, back.nodata) == (
+        raster.xll, raster.yll, raster.cellsize, nodata)
