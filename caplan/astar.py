@@ -33,6 +33,7 @@ __all__ = [
     "heap_push",
     "heuristic_at",
     "label_search",
+    "trace_path",
 ]
 
 IntArray = npt.NDArray[np.int64]
@@ -230,3 +231,42 @@ def label_search(occ: IntArray, pwidth: int, pad: int, width: int, steps_k: IntA
             h = heuristic_at(hkind, hscale, harr, width, cx + dx[k], cy + dy[k], gx, gy)
             heap_push(k1, k2, items, meta, nl + h, float(tn), m)
     return 2
+
+
+@njit
+def trace_path(parent: I32Array, s: int, goal: int, pwidth: int, pad: int) -> IntArray:
+    """The (n, 2) cells (x, y) from ``s`` to ``goal`` along ``parent`` links.
+
+    Links may span several cells on one straight or diagonal line (jump points); the cells in
+    between are filled in, so the path has one cell per step.
+    """
+    n = 1
+    c = goal
+    while c != s:
+        p = parent[c]
+        cy = c // pwidth
+        py = p // pwidth
+        n += max(abs((c - cy * pwidth) - (p - py * pwidth)), abs(cy - py))
+        c = p
+    out = np.empty((n, 2), dtype=np.int64)
+    i = n - 1
+    c = goal
+    cy = c // pwidth
+    cx = c - cy * pwidth
+    out[i, 0] = cx - pad
+    out[i, 1] = cy - pad
+    while c != s:
+        p = parent[c]
+        py = p // pwidth
+        px = p - py * pwidth
+        sx = (px > cx) - (px < cx)
+        sy = (py > cy) - (py < cy)
+        k = max(abs(px - cx), abs(py - cy))
+        for j in range(1, k + 1):
+            out[i - j, 0] = cx + j * sx - pad
+            out[i - j, 1] = cy + j * sy - pad
+        i -= k
+        c = p
+        cx = px
+        cy = py
+    return out

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 from decimal import Decimal
 from fractions import Fraction
 
@@ -51,9 +52,10 @@ class ObstacleModel:
     max_extent: int | None
     through_walls: bool
 
-    @property
+    @cached_property
     def offsets(self) -> IntArray:
-        return self.neighborhood.offsets()
+        # Asked for often (grouping, spreading, step policies); a plugin builds it afresh.
+        return np.asarray(self.neighborhood.offsets(), dtype=np.int64).reshape(-1, 2)
 
 
 def _reach(offsets: IntArray) -> int:

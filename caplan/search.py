@@ -21,7 +21,6 @@ That is how planning stays cooperative without the compiled loop ever reading a 
 
 from __future__ import annotations
 
-import itertools
 import threading
 import time
 from dataclasses import dataclass
@@ -39,6 +38,7 @@ from caplan.astar import (
     H_ZERO,
     astar_cells,
     label_search,
+    trace_path,
 )
 from caplan.errors import PlanningTimeout
 from caplan.jps import jps_cells
@@ -184,6 +184,7 @@ class PaddedGrid:
     steps: IntArray
     side_a: IntArray
     side_b: IntArray
+    moves: Moves
 
     def flat(self, cell: tuple[int, int]) -> int:
         return (cell[1] + self.pad) * self.pwidth + cell[0] + self.pad
@@ -202,7 +203,8 @@ def padded_grid(occupancy: IntArray, moves: Moves) -> PaddedGrid:
     occ[pad : pad + height, pad : pad + width] = occupancy
     dx = np.asarray(moves.dx, dtype=np.int64)
     dy = np.asarray(moves.dy, dtype=np.int64)
-    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth)
+    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth,
+                      moves)
 
 
 def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]:
@@ -214,8 +216,22 @@ def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]
 _UNIT_MOORE = {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy}
 
 
+_RULES: dict[int, tuple[Moves, bool | None]] = {}
+
+
 def _jps_corner_rule(moves: Moves) -> bool | None:
     """Corner cutting allowed (True) / not (False) if JPS fits these moves, else None."""
+    known = _RULES.get(id(moves))
+    if known is not None and known[0] is moves:
+        return known[1]
+    rule = _corner_rule(moves)
+    if len(_RULES) > 64:
+        _RULES.clear()
+    _RULES[id(moves)] = (moves, rule)
+    return rule
+
+
+def _corner_rule(moves: Moves) -> bool | None:
     if len(moves.dx) != 8 or set(zip(moves.dx.tolist(), moves.dy.tolist(), strict=True)) != (
         _UNIT_MOORE
     ):
@@ -237,23 +253,59 @@ def _check_deadline(deadline: float | None) -> None:
         raise PlanningTimeout("planning did not finish within the deadline")
 
 
-def _interpolate(points: IntArray) -> IntArray:
-    """Cells between consecutive jump points (each pair on one straight or diagonal line)."""
-    out = [points[:1]]
-    for a, b in itertools.pairwise(points):
-        n = int(np.max(np.abs(b - a)))
-        step = np.sign(b - a)
-        out.append(a + step * np.arange(1, n + 1)[:, None])
-    return np.concatenate(out).astype(np.int64)
-
-
 def _prepared(occupancy: IntArray | PaddedGrid, moves: Moves) -> PaddedGrid:
     if isinstance(occupancy, PaddedGrid):
-        if not (np.array_equal(occupancy.side_a, moves.dx)
+        if occupancy.moves is not moves and not (np.array_equal(occupancy.side_a, moves.dx)
                 and np.array_equal(occupancy.side_b, moves.dy * occupancy.pwidth)):
             raise ValueError("this PaddedGrid was built for other moves")
         return occupancy
     return padded_grid(occupancy, moves)
+
+
+@dataclass(frozen=True)
+class _Found:
+    path: IntArray | None
+    cost: float  # the search's own g at the goal (length, or steps' tie-break length)
+    expanded: int
+    time_cut: bool
+
+
+def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: FloatArray,
+               start: tuple[int, int], goal: tuple[int, int], corner_rule: bool | None, *,
+               flowing: bool, horizon: int, t0: int, max_time: int, deadline: float | None,
+               budget: int) -> _Found:
+    ws = _workspace()
+    gen = ws.begin(grid.occ.size)
+    s = grid.flat(start)
+    goal_idx = grid.flat(goal)
+    ws.g[s] = 0.0
+    ws.steps[s] = 0
+    ws.parent[s] = -1
+    ws.seen[s] = gen
+    ws.k1[0], ws.k2[0], ws.items[0] = 0.0, 0.0, s
+    meta = np.array([1, 0, -1, 0], dtype=np.int64)
+    n_moves = 8 if corner_rule is not None else len(moves.dx)
+    while True:
+        ws.heap(int(meta[0]) + budget * n_moves + 1)
+        if corner_rule is not None:
+            status = jps_cells(grid.occ, grid.pwidth, grid.pad, grid.width, corner_rule, hkind,
+                               hscale, harr, goal[0], goal[1], horizon, goal_idx, gen, ws.seen,
+                               ws.done, ws.g, ws.parent, ws.k1, ws.k2, ws.items, meta, budget)
+        else:
+            status = astar_cells(grid.occ, grid.pwidth, grid.pad, grid.width, grid.steps,
+                                 moves.dx, moves.dy, moves.length, grid.side_a, grid.side_b,
+                                 moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
+                                 flowing, horizon, t0, max_time, goal_idx, gen, ws.seen,
+                                 ws.done, ws.g, ws.steps, ws.parent, ws.k1, ws.k2, ws.items,
+                                 meta, budget)
+        if status != _PAUSED:
+            break
+        _check_deadline(deadline)
+    expanded, time_cut = int(meta[1]), bool(meta[3])
+    if status != _FOUND:
+        return _Found(None, float("inf"), expanded, time_cut)
+    path = trace_path(ws.parent, s, goal_idx, grid.pwidth, grid.pad)
+    return _Found(path, float(ws.g[goal_idx]), expanded, time_cut)
 
 
 def search_cells(
@@ -279,49 +331,14 @@ def search_cells(
     JPS does not fit raises ``ValueError``.
     """
     grid = _prepared(occupancy, moves)
-    width = grid.width
     hkind, hscale, harr = _heuristic(h)
     corner_rule = None if flowing or method == "astar" else _jps_corner_rule(moves)
     if method == "jps" and corner_rule is None:
         raise ValueError("jump point search needs a frozen search with the 8 unit moves")
-    ws = _workspace()
-    gen = ws.begin(grid.occ.size)
-    s = grid.flat(start)
-    goal_idx = grid.flat(goal)
-    ws.heap(16)
-    ws.g[s] = 0.0
-    ws.steps[s] = 0
-    ws.parent[s] = -1
-    ws.seen[s] = gen
-    ws.k1[0], ws.k2[0], ws.items[0] = 0.0, 0.0, s
-    meta = np.array([1, 0, -1, 0], dtype=np.int64)
-    n_moves = 8 if corner_rule is not None else len(moves.dx)
-    while True:
-        ws.heap(int(meta[0]) + budget * n_moves + 1)
-        if corner_rule is not None:
-            status = jps_cells(grid.occ, grid.pwidth, grid.pad, width, corner_rule, hkind,
-                               hscale, harr, goal[0], goal[1], horizon, goal_idx, gen, ws.seen,
-                               ws.done, ws.g, ws.parent, ws.k1, ws.k2, ws.items, meta, budget)
-        else:
-            status = astar_cells(grid.occ, grid.pwidth, grid.pad, width, grid.steps, moves.dx,
-                                 moves.dy, moves.length, grid.side_a, grid.side_b,
-                                 moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
-                                 flowing, horizon, t0, max_time, goal_idx, gen, ws.seen,
-                                 ws.done, ws.g, ws.steps, ws.parent, ws.k1, ws.k2, ws.items,
-                                 meta, budget)
-        if status != _PAUSED:
-            break
-        _check_deadline(deadline)
-    expanded, time_cut = int(meta[1]), bool(meta[3])
-    if status != _FOUND:
-        return SearchOutcome(None, expanded, time_cut)
-    chain = [goal_idx]
-    while chain[-1] != s:
-        chain.append(int(ws.parent[chain[-1]]))
-    path = grid.xy(chain)
-    if corner_rule is not None:
-        path = _interpolate(path)
-    return SearchOutcome(path, expanded, time_cut)
+    found = _run_cells(grid, moves, hkind, hscale, harr, start, goal, corner_rule,
+                       flowing=flowing, horizon=horizon, t0=t0, max_time=max_time,
+                       deadline=deadline, budget=budget)
+    return SearchOutcome(found.path, found.expanded, found.time_cut)
 
 
 def search_labels(

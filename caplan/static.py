@@ -15,16 +15,13 @@ import numpy.typing as npt
 
 from caplan.astar import H_OCTILE
 from caplan.field import NEVER
-from caplan.search import KernelHeuristic, padded_grid, search_cells
+from caplan.search import _BUDGET, _NO_ARRAY, _jps_corner_rule, _run_cells, padded_grid
 from caplan.world import Moves
 
 __all__ = ["StaticMap", "StaticPath", "moore_moves", "shortest_path"]
 
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
-
-_OCTILE = KernelHeuristic(H_OCTILE)
-
 
 def moore_moves(corner_cutting: bool = False) -> Moves:
     """The 8 unit moves with Euclidean lengths, corners checked unless ``corner_cutting``."""
@@ -57,6 +54,7 @@ class StaticMap:
         self.moves = moore_moves(corner_cutting)
         occupancy = np.where(walls, np.int64(0), NEVER).astype(np.int64)
         self._grid = padded_grid(occupancy, self.moves)
+        self._rule = _jps_corner_rule(self.moves)
 
     def path(self, start: tuple[int, int], goal: tuple[int, int], *,
              method: Literal["jps", "astar"] = "jps") -> StaticPath:
@@ -67,13 +65,10 @@ class StaticMap:
                 raise ValueError(f"{name} [{x}, {y}] is outside the {width}x{height} map")
         if self.walls[start[1], start[0]] or self.walls[goal[1], goal[0]]:
             return StaticPath(None, float("inf"), 0)
-        out = search_cells(self._grid, self.moves, _OCTILE, start, goal, flowing=False,
-                           method=method)
-        if out.path is None:
-            return StaticPath(None, float("inf"), out.expanded)
-        steps = np.diff(out.path, axis=0)
-        length = float(np.hypot(steps[:, 0], steps[:, 1]).sum())
-        return StaticPath(out.path, length, out.expanded)
+        found = _run_cells(self._grid, self.moves, H_OCTILE, 1.0, _NO_ARRAY, start, goal,
+                           self._rule if method == "jps" else None, flowing=False, horizon=0,
+                           t0=0, max_time=2**62, deadline=None, budget=_BUDGET)
+        return StaticPath(found.path, found.cost, found.expanded)
 
 
 def shortest_path(walls: BoolGrid, start: tuple[int, int], goal: tuple[int, int], *,
