@@ -16,6 +16,7 @@ when pydantic found several problems). Status codes:
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -102,8 +103,24 @@ def error_response(
 ) -> JSONResponse:
     body: dict[str, Any] = {"code": code, "message": message, "field": field}
     if details:
-        body["details"] = details
+        body["details"] = _json_safe(details)
     return JSONResponse({"error": body}, status_code=status, headers=headers)
+
+
+def _json_safe(value: Any) -> Any:
+    """``value`` with what strict JSON cannot carry (NaN, inf, objects) as text.
+
+    A rejected ``NaN`` rate comes back in ``details[].value``; sent as is it would be a 500.
+    """
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)
+    if value is None or isinstance(value, str | int | float | bool):
+        return value
+    return repr(value)
 
 
 def caplan_error_response(exc: CaplanError) -> JSONResponse:

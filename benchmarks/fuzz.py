@@ -1,8 +1,9 @@
 """Fuzz ``caplan serve`` against its own contract with schemathesis.
 
-Every operation of the served ``/openapi.json`` gets generated requests, valid ones (positive) and
-ones that break the schema (negative); every response is checked: no 5xx, a status the document
-declares, the declared content type, a body that matches the declared schema.
+Every operation of the served ``/openapi.json`` gets its documented examples, generated valid
+requests (positive) and ones that break the schema (negative); every response is checked: no
+5xx, a status the document declares, the declared content type, a body that matches the
+declared schema.
 
     python -m benchmarks.fuzz                      # long run: 2000 examples per operation and mode
     python -m benchmarks.fuzz --examples 60        # the size tests/api/test_fuzz.py runs
@@ -69,7 +70,16 @@ def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
     from schemathesis import GenerationMode
 
     checks = _checks()
-    strategy = operation.as_strategy(generation_mode=GenerationMode(mode))
+    if mode == "examples":  # the document's own request examples (the paper's scenarios)
+        from hypothesis import strategies as st
+
+        found = operation.get_strategies_from_examples()
+        if not found:
+            report.skipped.append(f"{operation.label} ({mode})")
+            return
+        strategy = st.one_of(found)
+    else:
+        strategy = operation.as_strategy(generation_mode=GenerationMode(mode))
 
     @hypothesis_seed(seed)
     @settings(
@@ -94,7 +104,7 @@ def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
         report.status_counts[key] = report.status_counts.get(key, 0) + 1
         try:
             case.validate_response(response, checks=checks)
-        except Exception as exc:  # a check failed: keep it and go on
+        except (Exception, BaseExceptionGroup) as exc:  # a check failed: keep it and go on
             report.failures.append(
                 {**where, "status": response.status_code, "error": str(exc)[:2000]}
             )
@@ -106,7 +116,7 @@ def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
 
 
 def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.0,
-         modes: tuple[str, ...] = ("positive", "negative")) -> FuzzReport:
+         modes: tuple[str, ...] = ("examples", "positive", "negative")) -> FuzzReport:
     """Run ``examples`` generated cases per operation and mode against ``url``; collect failures.
 
     A failing case is recorded and the run goes on, so the report counts every case tried.

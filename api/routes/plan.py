@@ -51,6 +51,8 @@ def _plan_answers() -> dict[int | str, dict[str, Any]]:
             continue
         if media == "application/json":  # e.g. ros-path: JSON, but not the result
             content[media] = {"schema": {"anyOf": [result, {"type": "object"}]}}
+        elif media.endswith("+json"):  # e.g. GeoJSON: a JSON document, not a string
+            content.setdefault(media, {"schema": {"type": "object"}})
         else:
             content.setdefault(media, {"schema": {"type": "string"}})
     text = "the result (SPEC section 6); other formats with ?format= or Accept"
