@@ -18,7 +18,7 @@ ROS releases, so both readings are offered (``reading=``, ``--ros-thresholds``):
     ros-navigation/navigation2 ``nav2_map_server/src/map_io.cpp`` (commit 000b462d, the
     GraphicsMagick per-pixel loop: ``occupied_thresh < occ``, ``occ < free_thresh``, alpha
     pushed into the channel mean in trinary mode, ``alphaQuantum() != OpaqueOpacity`` in scale).
-``jazzy`` (the vectorised loader of later nav2 releases)
+``jazzy`` (the vectorised loader nav2 has had since its PR #5071, merged April 2025)
     ``v`` is the image converted to grey (luma; caplan uses Pillow's ITU-R 601-2 weights, which
     may differ from GraphicsMagick's by a grey level on colour images, not on grey ones),
     ``p`` is computed in 32-bit floats as the C++ does, tests are inclusive
@@ -26,7 +26,9 @@ ROS releases, so both readings are offered (``reading=``, ``--ros-thresholds``):
     alpha < 255 is unknown in trinary and scale modes. Read in ``nav2_map_server/src/map_io.cpp``
     on the main line (commit badd3777 of a fork of ros-navigation/navigation2: the Eigen
     ``normalized.array() >= load_parameters.occupied_thresh`` masks and
-    ``(alpha_array < 255).select(OCC_GRID_UNKNOWN, ...)``).
+    ``(alpha_array < 255).select(OCC_GRID_UNKNOWN, ...)``). The name follows the distribution
+    this reading is usually credited to; which release branches carry the change was not
+    checked against their sources here, so choose by the behaviour, not the name.
 
 caplan's cells are walls or free, so a ROS map becomes three classes: occupied (a wall), free,
 and unknown (the ROS -1, and in scale mode the partly occupied values between the thresholds),
