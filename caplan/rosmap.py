@@ -18,6 +18,8 @@ ROS releases, so both readings are offered (``reading=``, ``--ros-thresholds``):
     ros-navigation/navigation2 ``nav2_map_server/src/map_io.cpp`` (commit 000b462d, the
     GraphicsMagick per-pixel loop: ``occupied_thresh < occ``, ``occ < free_thresh``, alpha
     pushed into the channel mean in trinary mode, ``alphaQuantum() != OpaqueOpacity`` in scale).
+    ROS 1 makes only fully transparent pixels unknown in scale mode (``alpha < 1.0`` on a byte);
+    caplan follows nav2 here: any alpha below 255.
 ``jazzy`` (the vectorised loader nav2 has had since its PR #5071, merged April 2025)
     ``v`` is the image converted to grey (luma; caplan uses Pillow's ITU-R 601-2 weights, which
     may differ from GraphicsMagick's by a grey level on colour images, not on grey ones),
