@@ -164,7 +164,7 @@ class _Painter:
             ahead = current.plan[max(0, t - current.start_time):]
             if len(ahead) > 1:
                 draw.line([self.centre(c) for c in ahead], fill=self.palette.faint(i),
-                          width=max(1, line // 2))
+                          width=max(1, line * 2 // 3))
         done = res.trajectory[: min(t, route.end_time) + 1]
         if len(done) > 1:
             draw.line([self.centre(c) for c in done], fill=self.palette.route(i), width=line,
