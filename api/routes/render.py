@@ -32,17 +32,31 @@ PNG = "image/png"
 Planner = Literal["adaptive", "exact_time", "exact_length"]
 
 
-def _render_job(raw: bytes, service: Service, deadline: float, planner: str | None,
-                compare: tuple[str, ...] | None, at: int | None, width: int) -> bytes:
+def _render_job(
+    raw: bytes,
+    service: Service,
+    deadline: float,
+    planner: str | None,
+    compare: tuple[str, ...] | None,
+    at: int | None,
+    width: int,
+) -> bytes:
     data: Any = parse_json(raw, service.settings.max_json_depth)
     if not isinstance(data, dict):
         raise ScenarioError(f"a scenario is a JSON object, got {type(data).__name__}")
     left = deadline - time.monotonic()
     if left <= 0:
         raise PlanningTimeout("planning did not finish within the deadline")
-    image = render_png(data, planner=planner, compare=compare, at=at,
-                       registry=service.registry, limits=service.settings.limits(),
-                       timeout=left, width_px=width)
+    image = render_png(
+        data,
+        planner=planner,
+        compare=compare,
+        at=at,
+        registry=service.registry,
+        limits=service.settings.limits(),
+        timeout=left,
+        width_px=width,
+    )
     return image.data
 
 
@@ -52,8 +66,10 @@ def _render_job(raw: bytes, service: Service, deadline: float, planner: str | No
     responses={
         **ERROR_RESPONSES,
         200: {"content": {PNG: {}}, "description": "the figure, a PNG"},
-        501: {"model": ErrorBody,
-              "description": f"VIZ_MISSING: the service was installed without {INSTALL_HINT}"},
+        501: {
+            "model": ErrorBody,
+            "description": f"VIZ_MISSING: the service was installed without {INSTALL_HINT}",
+        },
     },
     summary="Draw a scenario's run as a PNG figure",
     openapi_extra=json_body("Scenario", openapi_examples()),
@@ -64,8 +80,10 @@ async def render_route(
     planner: Annotated[Planner | None, Query(description="override scenario.planner.name")] = None,
     compare: Annotated[
         str | None,
-        Query(description="comma-separated planners drawn on one figure, e.g. "
-                          "adaptive,exact_time,exact_length"),
+        Query(
+            description="comma-separated planners drawn on one figure, e.g. "
+            "adaptive,exact_time,exact_length"
+        ),
     ] = None,
     at: Annotated[int | None, Query(ge=0, description="draw the state at this time step")] = None,
     width: Annotated[int, Query(ge=200, le=2000, description="image width, pixels")] = 800,
