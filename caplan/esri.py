@@ -149,8 +149,12 @@ def read_esri_ascii(path: str | Path) -> Raster:
     path = Path(path)
     try:
         text = path.read_text(encoding="ascii", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"cannot read raster {path}: {exc}", field="hazard") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path} is not an ESRI ASCII grid: byte {exc.start} is not ASCII "
+                            "text (a GeoTIFF needs the .tif suffix)", field="hazard") from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read raster {path}: {exc.strerror or exc}",
+                            field="hazard") from None
     return parse_esri_ascii(text, str(path))
 
 

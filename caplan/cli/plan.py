@@ -62,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
     from caplan.scenario import load_scenario
 
     hazards = hazard_options(args)
+    if args.step_seconds is not None and not 0 < args.step_seconds < float("inf"):
+        raise ScenarioError(f"--step-seconds must be a number > 0, got {args.step_seconds}",
+                            field="step_seconds")
     data = read_scenario_file(args.scenario, args.map_path,
                               ros_thresholds=args.ros_thresholds, unknown=args.unknown)
     data = inline_hazards(data, hazards)
