@@ -4,9 +4,10 @@ Both libraries are the optional extra ``caplan[viz]``; this package imports them
 picture is asked for, and says how to install them when they are missing. The core never
 imports this package.
 
->>> from caplan.render import render_png            # doctest: +SKIP
->>> image = render_png(scenario, compare=("adaptive", "exact_time"))
->>> open("routes.png", "wb").write(image.data)
+    from caplan.render import render_png
+    image = render_png(scenario, compare=("adaptive", "exact_time"))
+    Path("routes.png").write_bytes(image.data)
+    image.geometry.centre((x, y))  # the pixel (column, row) at the centre of cell (x, y)
 """
 
 from __future__ import annotations

@@ -105,6 +105,7 @@ def draw_figure(
 ) -> RenderedImage:
     """Draw ``scene`` as a PNG: the whole run, or with ``at`` the state at that time."""
     end = scene.end_time
+    scale = max(end, at or 0)  # the colour scale reaches the moment drawn, even past the run
     compare = len(scene.routes) > 1
 
     handles: list[object] = []
@@ -149,7 +150,7 @@ def draw_figure(
     ax = fig.add_subplot()
     # "auto": cells of 3 px or more are sharp blocks of their exact colour; smaller ones (big
     # grids) are filtered rather than decimated, so thin walls do not vanish.
-    ax.imshow(field_rgb(scene.field, scene.walls, end, at), interpolation="auto",
+    ax.imshow(field_rgb(scene.field, scene.walls, scale, at), interpolation="auto",
               origin="upper")
     ax.set_xlim(-0.5, scene.width - 0.5)
     ax.set_ylim(scene.height - 0.5, -0.5)
@@ -159,13 +160,13 @@ def draw_figure(
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
 
-    palette = np.array(field_palette(end), dtype=np.float64) / 255.0
-    mappable = ScalarMappable(norm=Normalize(0, end + 1), cmap=ListedColormap(palette))
+    palette = np.array(field_palette(scale), dtype=np.float64) / 255.0
+    mappable = ScalarMappable(norm=Normalize(0, scale + 1), cmap=ListedColormap(palette))
     bar = fig.colorbar(mappable, ax=ax, shrink=0.85, pad=0.02, aspect=30)
     bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""),
                   fontsize=9)
     bar.ax.tick_params(labelsize=8)
-    bar.locator = MaxNLocator(integer=True, nbins=min(8, field_levels(end)))
+    bar.locator = MaxNLocator(integer=True, nbins=min(8, field_levels(scale)))
     bar.update_ticks()
 
     # Obstacles: seeds outlined, surprises' extents dashed, each obstacle labelled once.
@@ -319,7 +320,8 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
                 bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
     if at is not None:
         x, y = route.position_at(at)
-        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=7,
+        # Above start and goal markers: a robot that has arrived still shows.
+        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=8.5,
              clip_on=False)
     hit = res.verified.first_collision
     if hit is not None and (at is None or hit.time <= at):
