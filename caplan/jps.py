@@ -12,7 +12,8 @@ avoiding the current cell reaches. Which neighbours are forced depends on the co
   means both those cells are free, so diagonals force nothing; moving straight, a blocked cell
   diagonally behind with a free cell beside forces that side cell and the diagonal past it.
 
-A diagonal run also stops where either of its straight runs would find a jump point. Paths come
+A diagonal run also stops where either of its straight runs would find a jump point, and a straight
+run stops after ``_MAX_RUN`` cells (open grids would otherwise cost a scan per row). Paths come
 back one cell per step, interpolated between jump points; their length equals A*'s.
 """
 
@@ -33,6 +34,10 @@ I32Array = npt.NDArray[np.int32]
 FloatArray = npt.NDArray[np.float64]
 
 _SQRT2 = math.sqrt(2.0)
+# A straight run stops after this many cells as if it had met a jump point. Stopping early is
+# always exact (the stop is expanded with the same direction, so the run goes on from there);
+# it bounds the work of a diagonal run across open space, which otherwise scans every row.
+_MAX_RUN = 64
 
 
 @njit
@@ -40,11 +45,13 @@ def _jump_straight(occ: IntArray, c: int, step: int, side: int, horizon: int,
                    cutting: bool, goal: int) -> int:
     """From c along ``step`` (straight; ``side`` is perpendicular to it): a jump point or -1."""
     x = c
+    run = 0
     while True:
         x += step
         if occ[x] <= horizon:
             return -1
-        if x == goal:
+        run += 1
+        if x == goal or run >= _MAX_RUN:
             return x
         if cutting:
             if (occ[x + side] <= horizon < occ[x + step + side]

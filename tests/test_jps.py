@@ -130,3 +130,23 @@ def test_frozen_horizon_blocks_cells_occupied_by_then() -> None:
                         horizon=3)
     assert early.path is not None and path_length(early.path) == pytest.approx(4.0)
     assert late.path is not None and any(tuple(c) == (2, 4) for c in late.path)
+
+
+@pytest.mark.parametrize("density", [0.0, 0.03, 0.2])
+@pytest.mark.parametrize("corner_cutting", [False, True])
+def test_long_runs_on_big_open_maps(density: float, corner_cutting: bool) -> None:
+    # Maps wider than a straight run's limit, so runs stop early and go on from the stop.
+    rng = np.random.default_rng(int(density * 100) + corner_cutting)
+    walls = rng.random((150, 170)) < density
+    for _ in range(3):
+        start = (int(rng.integers(0, 170)), int(rng.integers(0, 150)))
+        goal = (int(rng.integers(0, 170)), int(rng.integers(0, 150)))
+        walls[start[1], start[0]] = walls[goal[1], goal[0]] = False
+        expect = astar_static(walls.tolist(), start, goal, corner_cutting=corner_cutting)
+        out = run(walls, start, goal, corner_cutting, "jps")
+        if expect is None:
+            assert out.path is None
+            continue
+        assert out.path is not None
+        assert path_length(out.path) == pytest.approx(expect, abs=1e-9)
+        assert_valid(out.path, walls, start, goal, corner_cutting)

@@ -1,0 +1,69 @@
+"""``python -m benchmarks [--smoke] [--only static,fronts,paper,growth]``.
+
+Runs caplan and its peers in this process, prints the markdown table and writes
+``benchmarks/results/<section>.json``, ``latest.json``, ``latest.md`` and ``growth.png``
+(``--smoke``: tiny cases, one run each, written under ``results/smoke/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from benchmarks import fronts, growth, paper, static
+from benchmarks.harness import Config, machine_info
+from benchmarks.report import markdown
+
+SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
+    "static": static.run,
+    "fronts": fronts.run,
+    "paper": paper.run,
+    "growth": growth.run,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("--smoke", action="store_true", help="tiny cases, one run (for CI)")
+    parser.add_argument("--only", default=",".join(SECTIONS),
+                        help="comma-separated sections: " + ", ".join(SECTIONS))
+    parser.add_argument("--repeat", type=int, default=None, help="runs per timing (default 5)")
+    parser.add_argument("--out", type=Path, default=None, help="results directory")
+    args = parser.parse_args(argv)
+    chosen = [s.strip() for s in args.only.split(",") if s.strip()]
+    unknown = [s for s in chosen if s not in SECTIONS]
+    if unknown:
+        parser.error(f"unknown section(s) {', '.join(unknown)}; choose from {', '.join(SECTIONS)}")
+    cfg = Config.make(args.smoke, args.repeat)
+    out = args.out or Path(__file__).resolve().parent / "results" / ("smoke" if args.smoke else "")
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {
+        "command": "python -m benchmarks " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "repeat": cfg.repeat,
+        "machine": machine_info(),
+        "sections": {},
+    }
+    for name in chosen:
+        began = time.perf_counter()
+        section = SECTIONS[name](cfg)
+        section["seconds"] = time.perf_counter() - began
+        results["sections"][name] = section
+        (out / f"{name}.json").write_text(json.dumps(section, indent=1) + "\n")
+        print(f"[{name}: {section['seconds']:.1f} s]", file=sys.stderr, flush=True)
+    if "growth" in results["sections"]:
+        growth.plot(results["sections"]["growth"], out / "growth.png")
+    (out / "latest.json").write_text(json.dumps(results, indent=1) + "\n")
+    text = markdown(results)
+    (out / "latest.md").write_text(text)
+    print(text)
+    problems = [p for s in results["sections"].values() for p in s.get("problems", [])]
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,131 @@
+"""The markdown tables of a benchmark run (benchmarks/results/latest.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["markdown"]
+
+
+def _ms(v: float | None) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.3g}" if v < 100 else f"{v:.0f}"
+
+
+def _x(r: float | None) -> str:
+    """caplan / peer as 'k x faster' or 'k x slower'."""
+    if r is None:
+        return "-"
+    return f"{1 / r:.1f}x faster" if r <= 1 else f"{r:.1f}x slower"
+
+
+def _static(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Static queries (8-connected, octile, no corner cutting)",
+        "",
+        "Milliseconds for all the map's longest-bucket queries together (median of runs).",
+        "caplan = `StaticMap.path` (Jump Point Search); `caplan A*` = the same search as plain "
+        "A*. pyastar2d's model differs (a diagonal costs 1, corners always cut): its path "
+        "length, measured in ours, is in the last column beside caplan's.",
+        "",
+        "| map | size | q | caplan | caplan A* | w9 AStar | vs w9 | pyastar2d | vs pyastar2d "
+        "| python-pathfinding | networkx | length caplan / pyastar2d |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        ms, ratio, length = r["ms"], r["ratio"], r["length"]
+        lp = length.get("pyastar2d")
+        out.append(
+            f"| {r['map']} | {r['size']} | {r['queries']} | {_ms(ms['caplan'])} "
+            f"| {_ms(ms.get('caplan_astar'))} | {_ms(ms.get('w9_astar'))} "
+            f"| {_x(ratio.get('w9_astar'))} | {_ms(ms.get('pyastar2d'))} "
+            f"| {_x(ratio.get('pyastar2d'))} | {_ms(ms.get('python_pathfinding'))} "
+            f"| {_ms(ms.get('networkx'))} "
+            f"| {length['caplan']:.1f} / {lp:.1f} |" if lp is not None else
+            f"| {r['map']} | {r['size']} | {r['queries']} | {_ms(ms['caplan'])} "
+            f"| {_ms(ms.get('caplan_astar'))} | {_ms(ms.get('w9_astar'))} "
+            f"| {_x(ratio.get('w9_astar'))} | - | - | - | - | - |"
+        )
+    return out
+
+
+def _fronts(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Expanding fronts: `exact_time` vs w9 `SpaceTimeAStar`",
+        "",
+        "Robot: 8 moves, corners cut (w9 `DiagonalMovement.always`). End to end: caplan "
+        "`plan()` (validate, build the field, search, verify) vs w9 building its reservation "
+        "table from the same occupancy times, then searching. Search only: the search alone. "
+        "w9 runs slower than 5 s are timed once.",
+        "",
+        "| grid | K | fronts | arrival (caplan = w9) | caplan e2e | w9 e2e | e2e | caplan search "
+        "| w9 search | search |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        w9 = r.get("w9") or {}
+        same = "-" if not w9 else ("yes" if w9.get("arrival") == r["arrival"] else "**no**")
+        out.append(
+            f"| {r['grid']} | {r['obstacles']} | {r['neighborhood']} | {r['arrival']} ({same}) "
+            f"| {_ms(r['caplan']['end_to_end_ms'])} | {_ms(w9.get('end_to_end_ms'))} "
+            f"| {_x(r.get('ratio_end_to_end'))} | {_ms(r['caplan']['search_ms'])} "
+            f"| {_ms(w9.get('search_ms'))} | {_x(r.get('ratio_search'))} |"
+        )
+    return out
+
+
+def _paper(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## The paper's four simulations",
+        "",
+        "| scenario | grid | planner | status | arrival | length | replans | expanded "
+        "| planning ms | wall ms |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        out.append(
+            f"| {r['scenario']} | {r['grid']} | {r['planner']} | {r['status']} | {r['arrival']} "
+            f"| {r['path_length']} | {r['replans']} | {r['expanded']} | {_ms(r['planning_ms'])} "
+            f"| {_ms(r['wall_ms'])} |"
+        )
+    return out
+
+
+def _growth(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Field growth",
+        "",
+        "Build = `build_field` (walls, obstacles); query = the predicted map at one time. "
+        "Plot: `growth.png`.",
+        "",
+        "| grid | obstacles | rates | build ms | query ms |",
+        "|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        rates = "one per obstacle" if r["distinct_rates"] else "4"
+        out.append(f"| {r['grid']}² | {r['obstacles']} | {rates} | {_ms(r['build_ms'])} "
+                   f"| {_ms(r['query_ms'])} |")
+    return out
+
+
+def markdown(results: dict[str, Any]) -> str:
+    info = results["machine"]
+    lines = [
+        "# caplan benchmarks",
+        "",
+        f"`{results['command']}` — {info['when']}; Python {info['python']}, {info['cpu']} "
+        f"({info['cpus']} cpus, load {info['load_average']}); repeats: {results['repeat']} "
+        "after a warm-up, medians. Ratios are caplan / peer.",
+        "",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in info["versions"].items() if v) + ".",
+        "",
+    ]
+    makers = {"static": _static, "fronts": _fronts, "paper": _paper, "growth": _growth}
+    for name, make in makers.items():
+        if name in results["sections"]:
+            lines += [*make(results["sections"][name]), ""]
+    problems = [p for s in results["sections"].values() for p in s.get("problems", [])]
+    lines += ["## Answer checks", ""]
+    lines += [f"- {p}" for p in problems] or ["- every checked answer agreed"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,35 @@
+"""The benchmark suite runs end to end on tiny cases (so it cannot rot); no timing is asserted."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from benchmarks.__main__ import main
+
+
+def test_smoke_run_writes_results_and_every_answer_agrees(tmp_path: Path) -> None:
+    code = main(["--smoke", "--out", str(tmp_path)])
+    latest = json.loads((tmp_path / "latest.json").read_text())
+    problems = [p for s in latest["sections"].values() for p in s["problems"]]
+    assert problems == []
+    assert code == 0
+    assert set(latest["sections"]) == {"static", "fronts", "paper", "growth"}
+    for name in latest["sections"]:
+        assert json.loads((tmp_path / f"{name}.json").read_text())["rows"]
+    text = (tmp_path / "latest.md").read_text()
+    assert "## Static queries" in text and "## Field growth" in text
+    paper = latest["sections"]["paper"]["rows"]
+    assert {r["planner"] for r in paper} == {"adaptive", "exact_time", "exact_length"}
+    assert all(r["collision_free"] for r in paper)
+    for row in latest["sections"]["fronts"]["rows"]:
+        assert row["status"] == "reached"
+        if row["w9"] is not None:  # the bench extra is installed: same earliest arrival
+            assert row["w9"]["arrival"] == row["arrival"]
+
+
+def test_unknown_section_is_refused(capsys: object) -> None:
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["--only", "nonsense"])
