@@ -210,3 +210,45 @@ def test_missing_image_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match="cannot read map image") as info:
         load_ros_map(path)
     assert info.value.field == "map.image"
+
+
+def _map_with_image(tmp_path: Path, image: Image.Image, name: str) -> Path:
+    image.save(tmp_path / name)
+    path = tmp_path / "m.yaml"
+    path.write_text(f"image: {name}\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\n"
+                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n", encoding="utf-8")
+    return path
+
+
+def test_palette_png_reads_through_its_colours(tmp_path: Path) -> None:
+    image = Image.fromarray(np.array([[0, 254], [205, 254]], dtype=np.uint8), "L").convert("P")
+    ros = load_ros_map(_map_with_image(tmp_path, image, "m.png"))
+    np.testing.assert_array_equal(ros.cells, [[OCCUPIED, FREE], [UNKNOWN, FREE]])
+
+
+def test_sixteen_bit_images_are_refused_clearly(tmp_path: Path) -> None:
+    image = Image.fromarray(np.full((2, 2), 60000, dtype=np.uint16))
+    with pytest.raises(ScenarioError, match="8 bits per channel"):
+        load_ros_map(_map_with_image(tmp_path, image, "m.png"))
+
+
+def test_without_pyyaml_the_error_says_how_to_install(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "yaml", None)
+    with pytest.raises(ScenarioError, match=r"pip install 'caplan\[maps\]'"):
+        read_map_yaml(SAMPLE)
+
+
+@pytest.mark.parametrize(
+    ("grid", "message"),
+    [
+        ({"width": 2, "height": 2, "origin": [0, 0]}, "origin needs resolution"),
+        ({"width": 2, "height": 2, "resolution": 0}, "greater than 0"),
+        ({"width": 2, "height": 2, "resolution": 1, "origin": [0, float("nan")]}, "finite"),
+    ],
+)
+def test_grid_frame_fields_are_checked(grid: dict[str, object], message: str) -> None:
+    from caplan.scenario import load_scenario
+
+    with pytest.raises(ScenarioError, match=message) as info:
+        load_scenario({"grid": grid, "start": [0, 0], "goal": [1, 1]})
+    assert (info.value.field or "").startswith("grid")
