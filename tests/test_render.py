@@ -358,3 +358,55 @@ def test_service_without_viz_is_501(tmp_path: Path) -> None:
     error = answer.json()["error"]
     assert error["code"] == "VIZ_MISSING"
     assert 'pip install "caplan[viz]"' in error["message"]
+
+
+# -- every way a run can end draws ------------------------------------------------------------
+ROOM = ["..........", "..........", "..@@@@@@..", "..........", ".........."]
+ENDINGS: dict[str, dict[str, Any]] = {
+    "no_path": {"grid": {"walls": ["..@..", "..@..", "..@.."]}, "start": [0, 0], "goal": [4, 0]},
+    "collision": {
+        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 4],
+        # Lands on the robot's row at t = 2, where it is by then: a surprise collision.
+        "events": [{"at": 2, "type": "add_obstacle",
+                    "obstacle": {"id": "boom", "rate": 2,
+                                 "cells": [[1, 3], [2, 3], [3, 3], [1, 4], [2, 4], [3, 4]]}}],
+    },
+    "moved_goal": {
+        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 4],
+        "obstacles": [{"id": "f", "cells": [[5, 0]], "rate": 0.5}],
+        "events": [{"at": 4, "type": "move_goal", "goal": [9, 0]}],
+    },
+    "hazard": {
+        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 0],
+        "hazards": [{"arrival": [[None] * 10, [None] * 10, [None] * 10,
+                                 [30, 25, 20, 15, 10, 5, 0, None, None, None], [None] * 10],
+                     "per_step": 5}],
+    },
+}
+
+
+@pytest.mark.parametrize("name", sorted(ENDINGS))
+def test_every_ending_draws(name: str) -> None:
+    data = ENDINGS[name]
+    scene = build_scene(data)
+    status = scene.routes[0].result.status
+    assert status == {"no_path": "no_path", "collision": "collision"}.get(name, "reached")
+    png = draw_figure(scene)
+    assert Image.open(io.BytesIO(png.data)).size == png.size
+    assert png.size[0] == 800
+    late = draw_figure(scene, at=scene.end_time + 5)  # past the end: the robot stays put
+    assert Image.open(io.BytesIO(late.data)).size[0] == 800
+    gif = render_gif(data)
+    assert n_frames(Image.open(io.BytesIO(gif.data))) == scene.end_time + 1
+
+
+def test_core_never_imports_the_drawing_code() -> None:
+    import subprocess
+
+    code = (
+        "import sys, caplan\n"
+        "caplan.plan({'grid': {'walls': ['....']}, 'start': [0, 0], 'goal': [3, 0]})\n"
+        "bad = [m for m in ('caplan.render', 'matplotlib', 'PIL') if m in sys.modules]\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
