@@ -373,7 +373,7 @@ ENDINGS: dict[str, dict[str, Any]] = {
     },
     "moved_goal": {
         "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 4],
-        "obstacles": [{"id": "f", "cells": [[5, 0]], "rate": 0.5}],
+        "obstacles": [{"id": "f", "cells": [[5, 0]], "rate": 0.2}],
         "events": [{"at": 4, "type": "move_goal", "goal": [9, 0]}],
     },
     "hazard": {
