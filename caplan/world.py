@@ -279,8 +279,7 @@ def compile_world(
                 "caplan does not resample",
                 field=f"hazards[{i}].arrival",
             )
-        raw = np.array([[np.nan if v is None else v for v in row] for row in hz.arrival],
-                       dtype=np.float64)
+        raw = np.array(hz.arrival, dtype=np.float64)  # None becomes NaN: never reached
         hazards.append(hazard_occupancy(raw, hz.per_step))
 
     arrivals: list[ObstacleArrival] = []

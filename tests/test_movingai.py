@@ -12,7 +12,6 @@ import math
 from pathlib import Path
 
 import pytest
-from conftest import SHARED_DATA
 from reference import astar_static, walls_of
 
 import caplan
@@ -22,6 +21,8 @@ MAPS = [
     "arena", "empty-16-16", "random-32-32-20", "maze-32-32-2", "room-64-64-8", "den312d",
     "maze-128-128-10", "warehouse-10-20-10-2-1", "lak303d", "Berlin_0_256", "AR0011SR", "orz900d",
 ]
+# Not imported from conftest: tests/api/conftest.py shadows that module name on sys.path.
+SHARED_DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 ROWS_PER_MAP = 18
 REL_TOL = 1e-6
 
