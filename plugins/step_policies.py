@@ -113,7 +113,11 @@ class Paper(StepPolicyPlugin):
             times.append(delay + gap / 2.0 / float(o.rate))
 
         if ctx.hazard_occupancy is not None:
-            arrival = int(ctx.hazard_occupancy[ry, rx])
+            # A raster has no seed or rate; what matters is when it first reaches the robot's
+            # path (its cell included), and we predict half that far, like Vr.
+            path = ctx.path if len(ctx.path) else np.array([ctx.position])
+            arrival = int(ctx.hazard_occupancy[path[:, 1], path[:, 0]].min())
+            arrival = min(arrival, int(ctx.hazard_occupancy[ry, rx]))
             if arrival < ctx.max_time:
                 times.append((arrival - t) / 2.0)
 
