@@ -55,7 +55,26 @@ class ObstacleModel:
     @cached_property
     def offsets(self) -> IntArray:
         # Asked for often (grouping, spreading, step policies); a plugin builds it afresh.
-        return np.asarray(self.neighborhood.offsets(), dtype=np.int64).reshape(-1, 2)
+        return _offsets_of(self.neighborhood)
+
+
+_BUILTIN_OFFSETS: dict[tuple[type, str], IntArray] = {}
+
+
+def _offsets_of(hood: NeighborhoodPlugin) -> IntArray:
+    """A neighbourhood's offsets; the built-ins' (a function of their params) computed once."""
+    cls = type(hood)
+    if cls.__module__ != "caplan.plugins.neighborhoods":
+        return np.asarray(hood.offsets(), dtype=np.int64).reshape(-1, 2)
+    key = (cls, repr(hood.params))
+    cached = _BUILTIN_OFFSETS.get(key)
+    if cached is None:
+        if len(_BUILTIN_OFFSETS) > 256:
+            _BUILTIN_OFFSETS.clear()
+        cached = np.asarray(hood.offsets(), dtype=np.int64).reshape(-1, 2)
+        cached.setflags(write=False)
+        _BUILTIN_OFFSETS[key] = cached
+    return cached
 
 
 def _reach(offsets: IntArray) -> int:
