@@ -3,10 +3,11 @@
 Every operation of the served ``/openapi.json`` gets its documented examples, generated valid
 requests (positive) and ones that break the schema (negative); every response is checked: no
 5xx, a status the document declares, the declared content type, a body that matches the
-declared schema.
+declared schema. The one 5xx the contract has, 503 TIMEOUT (a plan past its deadline), is
+counted apart in ``timeouts`` and still checked against its declared schema.
 
     python -m benchmarks.fuzz                      # long run: 2000 examples per operation and mode
-    python -m benchmarks.fuzz --examples 60        # the size tests/api/test_fuzz.py runs
+    python -m benchmarks.fuzz --examples 40        # the size tests/api/test_fuzz.py runs
     python -m benchmarks.fuzz --url http://127.0.0.1:8000
 
 The run is bounded (examples per operation, and a wall-clock budget); the server is a real
@@ -40,6 +41,8 @@ class FuzzReport:
     cases: int = 0
     failures: list[dict[str, Any]] = field(default_factory=list)
     status_counts: dict[str, int] = field(default_factory=dict)
+    timeouts: int = 0  # 503 TIMEOUT answers (documented, not failures), counted apart
+    seconds_by_operation: dict[str, float] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)  # operation and mode with nothing to generate
     seconds: float = 0.0
 
@@ -53,11 +56,21 @@ def _checks() -> list[Callable[..., Any]]:
     )
 
     return [
-        not_a_server_error,
+        not_a_server_error,  # first: dropped for documented TIMEOUT answers
         status_code_conformance,
         content_type_conformance,
         response_schema_conformance,
     ]
+
+
+def _is_deadline_answer(response: Any) -> bool:
+    """A 503 TIMEOUT: the contract's answer to a plan that runs past its deadline."""
+    if response.status_code != 503:
+        return False
+    try:
+        return bool(response.json()["error"]["code"] == "TIMEOUT")
+    except (ValueError, KeyError, TypeError):
+        return False
 
 
 def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
@@ -102,8 +115,12 @@ def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
             return
         key = str(response.status_code)
         report.status_counts[key] = report.status_counts.get(key, 0) + 1
+        use = checks
+        if _is_deadline_answer(response):  # documented 503; the other checks still apply
+            report.timeouts += 1
+            use = checks[1:]
         try:
-            case.validate_response(response, checks=checks)
+            case.validate_response(response, checks=use)
         except (Exception, BaseExceptionGroup) as exc:  # a check failed: keep it and go on
             report.failures.append(
                 {**where, "status": response.status_code, "error": str(exc)[:2000]}
@@ -138,8 +155,12 @@ def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.
     began = time.monotonic()
     for operation in operations:
         for mode in modes:
+            started = time.monotonic()
             _fuzz_operation(operation, mode, url, report, examples=examples, seed=seed,
                             stop_at=began + budget_s, session=session)
+            spent = report.seconds_by_operation.get(operation.label, 0.0)
+            report.seconds_by_operation[operation.label] = round(
+                spent + time.monotonic() - started, 1)
     report.seconds = round(time.monotonic() - began, 1)
     return report
 

@@ -15,6 +15,7 @@ from fastapi.responses import Response
 
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.render import INSTALL_HINT, VizUnavailable, parse_planners, render_png, require_viz
+from caplan.scenario import MAX_STEPS
 
 from ..body import parse_json, read_body
 from ..deps import ServiceDep
@@ -85,7 +86,10 @@ async def render_route(
             "adaptive,exact_time,exact_length"
         ),
     ] = None,
-    at: Annotated[int | None, Query(ge=0, description="draw the state at this time step")] = None,
+    # Bounded: the figure's colour bands are int64 arithmetic on the time (10**30 was a 500).
+    at: Annotated[
+        int | None, Query(ge=0, le=MAX_STEPS, description="draw the state at this time step")
+    ] = None,
     width: Annotated[int, Query(ge=200, le=2000, description="image width, pixels")] = 800,
 ) -> Response:
     """The figure ``caplan render`` draws: grid, obstacles by occupancy time, routes, plans."""
