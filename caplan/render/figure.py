@@ -118,7 +118,9 @@ def draw_figure(
         colour = route_colour(scene.routes[0].planner)
         handles.append(Line2D([], [], color=colour, lw=1.2, alpha=0.6, ls=(0, (2, 2)),
                               label="current plan" if at is not None else "plan of each interval"))
-    if not compare:
+    route0 = scene.routes[0]
+    shown_ticks = [t for t in time_ticks(route0.end_time) if at is None or t < at]
+    if not compare and shown_ticks:
         handles.append(Line2D([], [], ls="", marker="o", ms=3.2, mfc=INK, mec=INK,
                               label="robot's position at time t"))
     if any(r.result.intervals[1:] for r in scene.routes):
@@ -137,6 +139,9 @@ def draw_figure(
     if surprises:
         handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.2, ls="--",
                              label="surprise obstacle (added by an event)"))
+    if any(r.result.verified.first_collision for r in scene.routes):
+        handles.append(Line2D([], [], ls="", marker="X", mfc="white", mec=INK, ms=9,
+                              label="collision (a surprise hit the robot)"))
     if scene.walls.any():
         handles.append(Patch(facecolor=WALL, edgecolor=WALL, label="wall"))
     later = (scene.field > end) & (scene.field < NEVER)
@@ -166,8 +171,14 @@ def draw_figure(
     bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""),
                   fontsize=9)
     bar.ax.tick_params(labelsize=8)
-    bar.locator = MaxNLocator(integer=True, nbins=min(8, field_levels(scale)))
-    bar.update_ticks()
+    if field_levels(scale) == scale + 1 and scale <= 24:
+        # One band per step: label each band at its middle, not at its edges.
+        every = 1 if scale <= 12 else 2
+        steps = list(range(0, scale + 1, every))
+        bar.set_ticks([k + 0.5 for k in steps], labels=[str(k) for k in steps])
+    else:
+        bar.locator = MaxNLocator(integer=True, nbins=8)
+        bar.update_ticks()
 
     # Obstacles: seeds outlined, surprises' extents dashed, each obstacle labelled once.
     shown = [ob for ob in scene.obstacles if at is None or ob.appears_at <= at]
