@@ -1,4 +1,12 @@
-"""Compile hot loops with numba when it is there (``CAPLAN_NO_JIT=1`` runs them as Python)."""
+"""Compile hot loops with numba when it is there (``CAPLAN_NO_JIT=1`` runs them as Python).
+
+Compiled code is cached on disk, so only the first run on a machine pays for compilation
+(tens of seconds; later processes load it in about a second). numba keeps the cache beside the
+package, or in the user's cache directory when the package is read-only, or wherever
+``NUMBA_CACHE_DIR`` says: in a read-only container point that at a writable directory (a
+volume, to keep it across runs). Where no directory is writable at all, caplan compiles in
+memory in each process instead of failing (``CACHE_ENABLED`` is then False).
+"""
 
 from __future__ import annotations
 
@@ -6,11 +14,12 @@ import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["JIT_ENABLED", "njit"]
+__all__ = ["CACHE_ENABLED", "JIT_ENABLED", "njit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 JIT_ENABLED = os.environ.get("CAPLAN_NO_JIT", "").strip() not in {"1", "true", "yes"}
+CACHE_ENABLED = JIT_ENABLED
 
 if JIT_ENABLED:
     try:
@@ -21,9 +30,14 @@ if JIT_ENABLED:
 if JIT_ENABLED:
 
     def njit(func: F) -> F:
-        # cache=True keeps compiled code on disk (NUMBA_CACHE_DIR where the package is read-only);
         # nogil=True lets the service plan in threads while the event loop keeps answering.
-        return cast(F, numba.njit(cache=True, nogil=True)(func))
+        global CACHE_ENABLED
+        if CACHE_ENABLED:
+            try:
+                return cast(F, numba.njit(cache=True, nogil=True)(func))
+            except RuntimeError:  # numba found no writable cache directory
+                CACHE_ENABLED = False
+        return cast(F, numba.njit(nogil=True)(func))
 
 else:
 
