@@ -150,3 +150,27 @@ def test_long_runs_on_big_open_maps(density: float, corner_cutting: bool) -> Non
         assert out.path is not None
         assert path_length(out.path) == pytest.approx(expect, abs=1e-9)
         assert_valid(out.path, walls, start, goal, corner_cutting)
+
+
+def test_threads_each_get_their_own_buffers() -> None:
+    # The kernels release the GIL; searches running at once must not share per-cell state.
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(11)
+    cases = []
+    for i in range(8):
+        walls = rng.random((60 + 10 * i, 70)) < 0.25
+        walls[0, 0] = walls[-1, -1] = False
+        cases.append(walls)
+
+    def solve(walls: np.ndarray) -> tuple[float | None, float | None]:
+        out = []
+        for method in ("jps", "astar"):
+            res = run(walls, (0, 0), (69, walls.shape[0] - 1), False, method)
+            out.append(None if res.path is None else round(path_length(res.path), 9))
+        return out[0], out[1]
+
+    alone = [solve(w) for w in cases]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(solve, cases * 3))
+    assert together == alone * 3
