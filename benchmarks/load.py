@@ -8,7 +8,8 @@ Everything stays on the loopback interface and stops by itself (a duration and a
 
 It prints one JSON report: plans/s, latency p50/p95/p99 (ms), errors, the server's peak memory
 (RSS of the server process and its workers from /proc, sampled every 100 ms) and the CPU the load
-generator itself used - on a 2-core machine the clients compete with the server for the cores.
+generator itself used - on a 2-core machine the clients compete with the server for the cores -
+and the server's CPU time per plan (from /proc), which does not depend on what else runs.
 
 ``Server`` (a ``caplan serve`` subprocess on a free loopback port) is also used by the service's
 hardening tests and by ``benchmarks.fuzz``.
@@ -68,6 +69,24 @@ def _rss(pid: int) -> int:
         pages = int(Path(f"/proc/{pid}/statm").read_text().split()[1])
         return pages * os.sysconf("SC_PAGE_SIZE")
     return 0
+
+
+def _cpu_s(pid: int) -> float:
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        fields = stat[stat.rindex(")") + 2 :].split()  # after "pid (comm) "
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return 0.0
+
+
+def cpu_tree(pid: int) -> float:
+    """CPU seconds (user + system) used so far by process ``pid`` and its live descendants."""
+    total, todo = 0.0, [pid]
+    while todo:
+        current = todo.pop()
+        total += _cpu_s(current)
+        todo += _children(current)
+    return total
 
 
 def rss_tree(pid: int) -> int:
@@ -192,6 +211,7 @@ class LoadReport:
     latency_ms: dict[str, float]
     per_scenario_p50_ms: dict[str, float]
     server_peak_rss_mb: float | None
+    server_cpu_ms_per_plan: float | None
     client_cpu_percent: float
     workers: int | None
 
@@ -264,10 +284,12 @@ def run_load(url: str, *, clients: int = 32, duration_s: float = 60.0,
     bodies = paper_scenarios(scenarios)
     cpu_before = os.times()
     sampler = MemorySampler(server_pid) if server_pid else None
+    server_cpu_before = cpu_tree(server_pid) if server_pid else 0.0
     with sampler or contextlib.nullcontext():
         latencies, errors, elapsed = asyncio.run(
             _load(url, bodies, clients, duration_s, max_requests)
         )
+    server_cpu = cpu_tree(server_pid) - server_cpu_before if server_pid else None
     cpu_after = os.times()
     cpu_s = (cpu_after.user - cpu_before.user) + (cpu_after.system - cpu_before.system)
     every = sorted(v for values in latencies.values() for v in values)
@@ -290,6 +312,10 @@ def run_load(url: str, *, clients: int = 32, duration_s: float = 60.0,
             name: round(_percentile(sorted(v), 50), 1) for name, v in latencies.items()
         },
         server_peak_rss_mb=round(sampler.peak / 2**20, 1) if sampler else None,
+        # Includes the untimed warm-up requests; a figure that does not depend on other load.
+        server_cpu_ms_per_plan=(
+            round(1000 * server_cpu / max(1, len(every)), 2) if server_cpu is not None else None
+        ),
         client_cpu_percent=round(100 * cpu_s / elapsed, 1),
         workers=workers,
     )
