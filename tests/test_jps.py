@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from reference import astar_static
 
+from caplan.astar import H_ZERO
 from caplan.search import KernelHeuristic, SearchOutcome, search_cells
 from caplan.world import Moves
 
@@ -174,3 +175,28 @@ def test_threads_each_get_their_own_buffers() -> None:
     with ThreadPoolExecutor(max_workers=4) as pool:
         together = list(pool.map(solve, cases * 3))
     assert together == alone * 3
+
+
+@pytest.mark.parametrize("method", ["jps", "astar", "flowing", "labels"])
+def test_a_passed_deadline_stops_the_search_between_chunks(method: str) -> None:
+    import time
+
+    from caplan.errors import PlanningTimeout
+    from caplan.search import search_labels
+
+    occupancy = np.full((120, 120), 2**62, dtype=np.int64)
+    occupancy[10:110, 60] = 0  # a wall to go round
+    moves = moore_moves(False)
+    past = time.monotonic() - 1.0
+    with pytest.raises(PlanningTimeout):
+        if method == "labels":
+            search_labels(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60), t0=0,
+                          max_time=10_000, deadline=past, budget=4)
+        else:
+            search_cells(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60),
+                         flowing=method == "flowing", max_time=10_000, deadline=past, budget=4,
+                         method="astar" if method == "flowing" else method)  # type: ignore[arg-type]
+    # Without a deadline the same chunked search finishes and finds the way round.
+    out = search_cells(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60),
+                       flowing=False, budget=4)
+    assert out.path is not None and tuple(out.path[-1]) == (119, 60)
