@@ -304,8 +304,18 @@ def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: 
     expanded, time_cut = int(meta[1]), bool(meta[3])
     if status != _FOUND:
         return _Found(None, float("inf"), expanded, time_cut)
-    path = trace_path(ws.parent, s, goal_idx, grid.pwidth, grid.pad)
+    if corner_rule is not None or grid.pad == 1:
+        path = trace_path(ws.parent, s, goal_idx, grid.pwidth, grid.pad)
+    else:  # longer moves: a link is one move, not a run of unit steps to fill in
+        path = _trace_moves(ws.parent, s, goal_idx, grid)
     return _Found(path, float(ws.g[goal_idx]), expanded, time_cut)
+
+
+def _trace_moves(parent: npt.NDArray[Any], s: int, goal: int, grid: PaddedGrid) -> IntArray:
+    chain = [goal]
+    while chain[-1] != s:
+        chain.append(int(parent[chain[-1]]))
+    return grid.xy(chain)
 
 
 def search_cells(

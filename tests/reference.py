@@ -128,11 +128,16 @@ class Spreader:
         )
 
 
-def spreaders_of(scenario: dict[str, Any], *, include_events: bool = True) -> list[Spreader]:
+def spreaders_of(
+    scenario: dict[str, Any], *, include_events: bool | int = True
+) -> list[Spreader]:
+    """The obstacles, with the added ones of events (all of them, or those with at <= an int)."""
     walls = walls_of(scenario["grid"])
     obstacles = [(ob, int(ob.get("appears_at", 0))) for ob in scenario.get("obstacles", [])]
-    if include_events:
+    if include_events is not False:
         for event in scenario.get("events", []):
+            if include_events is not True and event["at"] > include_events:
+                continue
             if event["type"] == "add_obstacle":
                 obstacles.append((event["obstacle"], int(event["at"])))
     out = []
@@ -167,7 +172,7 @@ class Timeline:
     changed: treat it as read only). ``changes`` lists the times at which the grid changed.
     """
 
-    def __init__(self, scenario: dict[str, Any], *, include_events: bool = True) -> None:
+    def __init__(self, scenario: dict[str, Any], *, include_events: bool | int = True) -> None:
         self.walls = walls_of(scenario["grid"])
         self.height, self.width = len(self.walls), len(self.walls[0])
         self.spreaders = spreaders_of(scenario, include_events=include_events)
@@ -238,14 +243,16 @@ def move_ok(tl: Timeline, p: Cell, q: Cell, t: int, corner_cutting: bool) -> boo
 
 
 def earliest_arrival(
-    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, horizon: int
+    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, horizon: int,
+    t0: int = 0,
 ) -> int | None:
-    """The first t <= horizon at which some safe trajectory (waits allowed) stands on the goal."""
-    if not tl.free(start[0], start[1], 0):
+    """The first t <= horizon at which some safe trajectory (waits allowed) that stands on
+    ``start`` at ``t0`` stands on the goal."""
+    if not tl.free(start[0], start[1], t0):
         return None
     layer = {start}
     steps = [(0, 0), *moves]
-    for t in range(horizon + 1):
+    for t in range(t0, horizon + 1):
         if goal in layer:
             return t
         if not layer or t == horizon:
@@ -269,16 +276,18 @@ def ever_arrives(
 
 
 def least_length(
-    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, max_time: int
+    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, max_time: int,
+    t0: int = 0,
 ) -> tuple[float, int] | None:
-    """Least path length (and the time of that arrival) over safe trajectories ending at the goal
-    by ``max_time``; a trajectory ends the first time it stands on the goal."""
-    if not tl.free(start[0], start[1], 0):
+    """Least path length (and the time of that arrival) over safe trajectories from ``start`` at
+    ``t0`` ending at the goal by ``max_time``; a trajectory ends the first time it stands on the
+    goal."""
+    if not tl.free(start[0], start[1], t0):
         return None
     best: tuple[float, int] | None = None
     length = {start: 0.0}
     steps = [(0, 0), *moves]
-    for t in range(max_time + 1):
+    for t in range(t0, max_time + 1):
         if goal in length:
             here = length.pop(goal)
             if best is None or here < best[0]:

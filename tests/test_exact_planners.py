@@ -179,7 +179,7 @@ def goal_reached_first_time(sc: dict[str, Any], res: Result) -> None:
 
 
 @cases(700)
-@given(scenarios(), st.data())
+@given(scenarios(hazard=True), st.data())
 def test_exact_time_is_the_earliest_arrival(sc: dict[str, Any], data: st.DataObject) -> None:
     res = plan(sc, data.draw(planner_specs("exact_time")))
     moves, cut = robot_of(sc)
@@ -200,7 +200,7 @@ def test_exact_time_is_the_earliest_arrival(sc: dict[str, Any], data: st.DataObj
 
 
 @cases(700)
-@given(scenarios(), st.data())
+@given(scenarios(hazard=True), st.data())
 def test_exact_length_is_the_least_length(sc: dict[str, Any], data: st.DataObject) -> None:
     res = plan(sc, data.draw(planner_specs("exact_length")))
     moves, cut = robot_of(sc)
@@ -297,3 +297,38 @@ def test_a_surprise_landing_on_the_robot_is_a_collision(
     assert not res.verified.collision_free and hit is not None
     assert (hit.time, hit.cell) == (at, where)
     assert res.arrival_time is None
+
+
+@cases(500)
+@given(scenarios(events=True, hazard=True), st.sampled_from(["exact_time", "exact_length"]),
+       st.data())
+def test_exact_planners_replan_optimally_at_events(
+    sc: dict[str, Any], name: str, data: st.DataObject
+) -> None:
+    """The last plan, made at the last event learnt, is optimal for what was known then."""
+    res = plan(sc, data.draw(planner_specs(name)))
+    assume(res.status != "collision")
+    last = res.intervals[-1]
+    s = last.start_time
+    goal = tuple(sc["goal"])
+    for ev in sorted(sc["events"], key=lambda e: e["at"]):
+        if ev["type"] == "move_goal" and ev["at"] <= s:
+            goal = tuple(ev["goal"])
+    here = res.trajectory[s]
+    assert last.plan[:1] in ([], [here])
+    moves, cut = robot_of(sc)
+    known = Timeline(sc, include_events=s)  # what the planner had been told by time s
+    max_time = sc["limits"]["max_time"]
+    if res.status == "reached":
+        assume(res.trajectory[-1] == goal)  # else the goal was moved onto the robot
+        if name == "exact_time":
+            best = earliest_arrival(known, here, goal, moves, cut, max_time, t0=s)
+            assert best == res.arrival_time, (best, res.arrival_time, s)
+        else:
+            least = least_length(known, here, goal, moves, cut, max_time, t0=s)
+            assert least is not None
+            rest = trajectory_length(res.trajectory[s:])
+            assert math.isclose(rest, least[0], rel_tol=1e-9, abs_tol=1e-12), (rest, least, s)
+    else:
+        assert last.plan == []
+        assert earliest_arrival(known, here, goal, moves, cut, max_time, t0=s) is None
