@@ -84,7 +84,7 @@ README = """\
 A caplan $kind plugin, registered as `$name` in the entry-point group `$group`.
 
 ```bash
-pip install ./$dist            # add -e while you work on it
+pip install "./$dist[test]"    # add -e while you work on it
 python -m pytest $dist/tests   # the contract check, the entry point, a plan that uses it
 caplan plugins | grep $name
 caplan plan $dist/scenario.json
@@ -349,7 +349,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {root}/ - a caplan {values_kind(kind)} plugin registered as {name!r} in {group}")
     where = root.as_posix() if root.is_absolute() else f"./{root.as_posix()}"
     print("next:")
-    print(f"  pip install {where}          # add -e while you work on it")
+    print(f'  pip install "{where}[test]"          # add -e while you work on it')
     print(f"  python -m pytest {where}/tests")
     print(f"  caplan plan {where}/scenario.json")
     return 0
