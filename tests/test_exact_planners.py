@@ -69,9 +69,14 @@ def obstacle(draw: st.DrawFn, width: int, height: int) -> dict[str, Any]:
 
 @st.composite
 def robots(draw: st.DrawFn) -> dict[str, Any]:
-    name = draw(st.sampled_from(["moore", "von_neumann"]))
+    name = draw(st.sampled_from(["moore", "von_neumann", "moore", "von_neumann", "custom"]))
     rng = draw(st.sampled_from([1, 1, 1, 2]))
     hood: Any = name if rng == 1 else {"name": name, "range": rng}
+    if name == "custom":  # any moves, asymmetric ones too (a knight, a one-way robot)
+        offsets = draw(st.lists(
+            st.tuples(st.integers(-2, 2), st.integers(-2, 2)).filter(lambda o: o != (0, 0)),
+            min_size=2, max_size=8, unique=True))
+        hood = {"name": "custom", "offsets": [list(o) for o in offsets]}
     return {"neighborhood": hood, "corner_cutting": draw(st.booleans())}
 
 

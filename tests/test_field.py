@@ -102,10 +102,14 @@ def obstacles(draw: st.DrawFn, width: int, height: int) -> dict[str, Any]:
 
 @st.composite
 def hazards(draw: st.DrawFn, width: int, height: int) -> dict[str, Any]:
-    per_step = draw(st.sampled_from([0.1, 0.2, 0.5, 0.7, 1, 1.5, 2.5, 3, 10]))
+    per_step = draw(st.sampled_from([0.1, 0.2, 0.3, 0.5, 0.7, 1, 1.1, 1.5, 2.5, 3, 10, 0.05]))
+    # Multiples of per_step written as decimals (0.7 / 0.1 = 7 exactly) and their neighbours.
+    multiple = st.integers(0, 40).map(lambda n: float(exact(per_step) * n))
     value = st.one_of(
         st.none(),
+        multiple,
         st.integers(0, 400).map(lambda n: n / 10),
+        st.integers(0, 4000).map(lambda n: n / 100),
         st.integers(0, 40).map(float),
         st.integers(0, 30),
     )
@@ -172,11 +176,15 @@ def test_field_with_hazards_equals_automaton(sc: dict[str, Any]) -> None:
 
 
 @cases(300)
-@given(field_scenarios(), st.integers(0, 40))
-def test_predict_equals_automaton(sc: dict[str, Any], t: int) -> None:
+@given(field_scenarios(), st.integers(0, 40), st.data())
+def test_predict_equals_automaton(sc: dict[str, Any], t: int, data: st.DataObject) -> None:
+    width, height = grid_shape(sc["grid"])
+    if data.draw(st.booleans()):  # obstacles added by events exist from their event on
+        sc["events"] = [{"at": data.draw(st.integers(0, 10)), "type": "add_obstacle",
+                         "obstacle": data.draw(obstacles(width, height))}]
+        sc["events"][0]["obstacle"].pop("appears_at", None)
     got = caplan.predict(sc, t)
     assert got.dtype == np.bool_
-    width, height = grid_shape(sc["grid"])
     assert got.shape == (height, width)
     ref = Timeline(sc)
     assert np.array_equal(got, np.array(ref.at(t), dtype=bool))
