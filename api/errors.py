@@ -24,6 +24,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.requests import ClientDisconnect
 
 from caplan.errors import (
     CaplanError,
@@ -181,7 +182,17 @@ async def _on_bug(request: Request, exc: Exception) -> JSONResponse:
     return error_response(500, "INTERNAL", "internal error; it has been logged", None)
 
 
+async def _on_client_gone(request: Request, exc: Exception) -> JSONResponse:
+    # The client hung up while sending its body: nobody will read this answer, and it is
+    # not a bug of ours (it was logged as an internal error with a traceback).
+    log.info("client left during the body of %s %s", request.method, request.url.path)
+    return error_response(
+        400, "CLIENT_DISCONNECTED", "the connection closed before the whole body arrived", None
+    )
+
+
 def install_error_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(ClientDisconnect, _on_client_gone)
     app.add_exception_handler(CaplanError, _on_caplan_error)
     app.add_exception_handler(RequestValidationError, _on_validation_error)
     app.add_exception_handler(StarletteHTTPException, _on_http_error)

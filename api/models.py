@@ -51,6 +51,7 @@ class Health(BaseModel):
     plugins: dict[str, int] = Field(description="count of plugins by status")
     warm_up_s: float = Field(description="seconds spent compiling kernels at start")
     uptime_s: float
+    pid: int = Field(description="the worker process that answered (several with --workers)")
 
 
 class IntervalLine(BaseModel):

@@ -32,6 +32,7 @@ import time
 from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import IO, Any
 
 import httpx
 
@@ -134,6 +135,7 @@ class Server:
     extra_args: tuple[str, ...] = ()
     log_path: Path | None = None
     process: subprocess.Popen[bytes] | None = None
+    _log: IO[bytes] | None = None
 
     @property
     def url(self) -> str:
@@ -151,7 +153,9 @@ class Server:
             sys.executable, "-m", "caplan", "serve", "--host", "127.0.0.1",
             "--port", str(self.port), "--workers", str(self.workers), *self.extra_args,
         ]
-        log = open(self.log_path, "wb") if self.log_path else subprocess.DEVNULL  # noqa: SIM115
+        log: Any = subprocess.DEVNULL
+        if self.log_path is not None:
+            log = self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed by stop()
         # Own process group, so stop() reaches the uvicorn supervisor and its workers only.
         self.process = subprocess.Popen(
             cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
@@ -173,6 +177,14 @@ class Server:
         raise RuntimeError(f"caplan serve did not answer /healthz within {self.ready_timeout_s} s")
 
     def stop(self) -> None:
+        try:
+            self._stop()
+        finally:
+            if self._log is not None:
+                self._log.close()
+                self._log = None
+
+    def _stop(self) -> None:
         if self.process is None or self.process.poll() is not None:
             return
         with contextlib.suppress(ProcessLookupError):

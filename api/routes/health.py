@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter
 
@@ -27,4 +28,5 @@ async def healthz(service: ServiceDep) -> Health:
         plugins=dict(sorted(counts.items())),
         warm_up_s=round(service.warm_up_s, 3),
         uptime_s=round(time.time() - service.started, 3),
+        pid=os.getpid(),
     )
