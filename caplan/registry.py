@@ -148,7 +148,7 @@ def _what(obj: Any) -> str:
         return f"class {where}" + (f" (a {kinds[0]})" if kinds else "")
     if callable(obj):
         return f"{type(obj).__name__} {where}"
-    return f"a {type(obj).__name__} object"
+    return f"a value of type {type(obj).__name__}"
 
 
 def check_plugin_class(obj: Any, group: str, name: str) -> str | None:
