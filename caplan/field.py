@@ -160,8 +160,9 @@ _SPREAD_MAX_OFFSETS = 48
 
 
 def _group_key(obstacle: ObstacleModel) -> tuple[object, ...]:
-    offsets = np.asarray(obstacle.offsets, dtype=np.int64).reshape(-1, 2)
-    shape = tuple(sorted(map(tuple, offsets.tolist())))
+    offsets = obstacle.offsets
+    # Offsets in another order are the same neighbourhood; sorting rows makes them one key.
+    shape = offsets[np.lexsort((offsets[:, 1], offsets[:, 0]))].tobytes()
     # With an extent the hop count must be from the obstacle's own seed: equal keys only.
     when = None if obstacle.max_extent is None else obstacle.appears_at
     return (shape, obstacle.through_walls, obstacle.rate, obstacle.max_extent, when)

@@ -3,9 +3,16 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
-from benchmarks.__main__ import main
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:  # plain `pytest` puts tests/ on the path, not the repository
+    sys.path.insert(0, str(REPO))
+
+from benchmarks.__main__ import main  # noqa: E402
 
 
 def test_smoke_run_writes_results_and_every_answer_agrees(tmp_path: Path) -> None:
@@ -28,8 +35,6 @@ def test_smoke_run_writes_results_and_every_answer_agrees(tmp_path: Path) -> Non
             assert row["w9"]["arrival"] == row["arrival"]
 
 
-def test_unknown_section_is_refused(capsys: object) -> None:
-    import pytest
-
+def test_unknown_section_is_refused() -> None:
     with pytest.raises(SystemExit):
         main(["--only", "nonsense"])
