@@ -154,6 +154,11 @@ class _Run:
         status: Status = "time_limit"
         message: str | None = None
         self.learn()
+        sx, sy = self.pos
+        if self.world.true_field[sy, sx] <= self.t:
+            # Only a surprise at t = 0 can cover the start (validation saw the known world).
+            message = f"a surprise obstacle covers the start {list(self.pos)} at t={self.t}"
+            return self._result("collision", message)
         while True:
             if self.pos == self.goal:
                 status = "reached"

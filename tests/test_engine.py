@@ -131,6 +131,19 @@ def test_surprise_on_the_robot_is_a_collision(planner: str) -> None:
     assert res.message and "surprise" in res.message
 
 
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_surprise_at_t0_on_the_start_is_a_collision(planner: str) -> None:
+    sc = {"grid": open_grid(5, 1), "start": [0, 0], "goal": [4, 0],
+          "events": [{"at": 0, "type": "add_obstacle",
+                      "obstacle": {"cells": [[0, 0]], "rate": 0.1}}]}
+    res = run(sc, planner)
+    assert res.status == "collision" and res.trajectory == [(0, 0)]
+    hit = res.verified.first_collision
+    assert hit is not None and (hit.time, hit.cell) == (0, (0, 0))
+    sc["goal"] = [0, 0]  # even when it is already at the goal
+    assert run(sc, planner).status == "collision"
+
+
 def test_surprise_on_a_cut_corner_is_a_collision() -> None:
     sc = {"grid": open_grid(4, 4), "start": [0, 0], "goal": [3, 3],
           "events": [{"at": 1, "type": "add_obstacle",

@@ -104,7 +104,7 @@ def scenarios(
         max_time = sc["limits"]["max_time"]
         evs: list[dict[str, Any]] = []
         for _ in range(draw(st.integers(1, 3))):
-            at = draw(st.integers(1, min(12, max_time)))
+            at = draw(st.integers(0, min(12, max_time)))
             if draw(st.integers(0, 3)) > 0:
                 evs.append({"at": at, "type": "add_obstacle",
                             "obstacle": draw(obstacle(width, height))})
@@ -312,7 +312,7 @@ def test_exact_planners_replan_optimally_at_events(
 ) -> None:
     """The last plan, made at the last event learnt, is optimal for what was known then."""
     res = plan(sc, data.draw(planner_specs(name)))
-    assume(res.status != "collision")
+    assume(res.status != "collision" and res.intervals)  # (no plan: at the goal at t = 0)
     last = res.intervals[-1]
     s = last.start_time
     goal = tuple(sc["goal"])
