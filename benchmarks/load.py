@@ -263,7 +263,8 @@ async def _client(
                 errors.append(f"{name}: result status {status!r}")
                 continue
         except httpx.HTTPError as exc:
-            errors.append(f"{name}: {type(exc).__name__}: {exc}")
+            at = time.perf_counter() - began
+            errors.append(f"{name}: {type(exc).__name__} after {at:.2f} s: {exc!r}")
             continue
         latencies[name].append(elapsed)
 
@@ -339,7 +340,7 @@ def _target(args: argparse.Namespace) -> Iterator[tuple[str, int | None]]:
         yield args.url.rstrip("/"), None
         return
     env = {"CAPLAN_PLAN_TIMEOUT_S": str(args.timeout)}
-    with Server(workers=args.workers, env=env) as server:
+    with Server(workers=args.workers, env=env, log_path=args.server_log) as server:
         yield server.url, server.pid
 
 
@@ -354,6 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=10.0, help="CAPLAN_PLAN_TIMEOUT_S")
     parser.add_argument("--url", help="use a running server instead of starting one (loopback)")
     parser.add_argument("--json", type=Path, help="also write the report here")
+    parser.add_argument("--server-log", type=Path, help="write the server's output here")
     parser.add_argument("--ci", action="store_true",
                         help="short run (10 s, 8 clients); exit 1 when any request failed")
     args = parser.parse_args(argv)
