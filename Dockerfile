@@ -2,8 +2,8 @@
 # Run:   docker run -p 8000:8000 caplan
 # Read-only root filesystem: docker run --read-only --tmpfs /var/cache/caplan -p 8000:8000 caplan
 
-# --- build stage: a virtualenv with pinned dependencies, then caplan itself -------------------
-FROM python:3.11-slim AS build
+# --- deps stage: a virtualenv with the pinned dependencies only (rebuilt when they change) ------
+FROM python:3.11-slim AS deps
 
 ENV PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
@@ -13,20 +13,28 @@ ENV PIP_NO_CACHE_DIR=1 \
 RUN python -m venv /opt/venv
 ENV PATH=/opt/venv/bin:$PATH
 
-# Dependencies first, in their own layer: code changes do not reinstall them.
 COPY requirements/docker.txt /tmp/requirements.txt
 RUN pip install --no-deps -r /tmp/requirements.txt
+
+# --- build stage: caplan itself as a wheel ----------------------------------------------------
+FROM deps AS build
 
 COPY pyproject.toml README.md /src/
 COPY caplan /src/caplan
 COPY plugins /src/plugins
 COPY api /src/api
-RUN pip install --no-deps /src && pip check
+RUN pip wheel --no-deps --wheel-dir /wheels /src
 
 # --- runtime stage ----------------------------------------------------------------------------
 FROM python:3.11-slim
 
-COPY --from=build /opt/venv /opt/venv
+# The big dependency layer first, unchanged by code edits; then the small caplan wheel.
+COPY --from=deps /opt/venv /opt/venv
+COPY --from=build /wheels /tmp/wheels
+RUN /opt/venv/bin/pip install --no-deps --no-index --no-cache-dir --disable-pip-version-check \
+        /tmp/wheels/*.whl \
+ && /opt/venv/bin/pip check --disable-pip-version-check \
+ && rm -rf /tmp/wheels
 
 # A non-root user; the numba cache is the only place the service writes (mount a tmpfs or a
 # volume there when the root filesystem is read-only).

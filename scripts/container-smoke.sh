@@ -109,6 +109,7 @@ fi
 
 # -- 4. build, run, check ---------------------------------------------------------------------
 say "building $IMAGE"
+old_id="$(podman image inspect "$IMAGE" --format '{{.Id}}' 2>/dev/null || true)"
 build_began=$SECONDS
 # --format docker keeps HEALTHCHECK (the OCI image format has no field for it).
 podman build --pull=never --format docker -t "$IMAGE" "$REPO" >"$STATE/build.log" 2>&1 \
@@ -166,4 +167,10 @@ user="$(podman exec "$name" id -u)"
 [ "$user" != 0 ] || die "the service runs as root"
 podman healthcheck run "$name" >/dev/null || die "the image's HEALTHCHECK failed"
 say "HEALTHCHECK passes; runs as uid $user with a read-only root filesystem"
+cleanup
+trap - EXIT
+# The previous build's final image, now untagged (its cached layers are kept for the next build).
+if [ -n "$old_id" ] && [ "$old_id" != "$(podman image inspect "$IMAGE" --format '{{.Id}}')" ]; then
+    podman rmi "$old_id" >/dev/null 2>&1 || true
+fi
 say "OK in $((SECONDS - BEGAN))s"

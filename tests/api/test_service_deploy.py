@@ -19,7 +19,8 @@ def dockerfile() -> list[str]:
 def test_dockerfile_shape() -> None:
     lines = dockerfile()
     froms = [line for line in lines if line.startswith("FROM ")]
-    assert len(froms) == 2 and all("python:3.11-slim" in f for f in froms)  # multi-stage
+    assert len(froms) >= 2 and froms[0].startswith("FROM python:3.11-slim")  # multi-stage
+    assert froms[-1] == "FROM python:3.11-slim"
     copies = [i for i, line in enumerate(lines) if line.startswith("COPY ")]
     deps = next(i for i in copies if "requirements/docker.txt" in lines[i])
     code = next(i for i in copies if lines[i].startswith("COPY caplan"))
