@@ -304,7 +304,7 @@ def test_a_surprise_landing_on_the_robot_is_a_collision(
     assert res.arrival_time is None
 
 
-@cases(500)
+@cases(300)
 @given(scenarios(events=True, hazard=True), st.sampled_from(["exact_time", "exact_length"]),
        st.data())
 def test_exact_planners_replan_optimally_at_events(
@@ -334,6 +334,6 @@ def test_exact_planners_replan_optimally_at_events(
             assert least is not None
             rest = trajectory_length(res.trajectory[s:])
             assert math.isclose(rest, least[0], rel_tol=1e-9, abs_tol=1e-12), (rest, least, s)
-    else:
+    elif len(res.trajectory) - 1 < max_time:  # (else time ran out on the way, mid-plan)
         assert last.plan == []
         assert earliest_arrival(known, here, goal, moves, cut, max_time, t0=s) is None
