@@ -90,5 +90,6 @@ def test_exact_length_and_reference_astar_agree(name: str, movingai_dir: Path) -
         assert ref is not None and math.isclose(ref, row.optimal_length, rel_tol=REL_TOL), row
 
 
-def test_data_is_found_beside_the_repository() -> None:
-    assert (SHARED_DATA / "movingai" / "SOURCES.md").is_file()
+def test_data_is_found_beside_the_repository(repo_root: Path, movingai_dir: Path) -> None:
+    assert movingai_dir == repo_root.parent / "shared" / "data" / "movingai"
+    assert (movingai_dir / "SOURCES.md").is_file()
