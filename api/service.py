@@ -30,11 +30,19 @@ GRACE_S = 0.25
 
 
 class PlanningPool:
-    """A fixed pool of planning threads with per-request deadlines."""
+    """Planning threads with per-request deadlines.
+
+    ``threads`` plans are admitted at once. A request that times out gives its slot back at
+    once, even though its thread only stops at the search's next deadline check; spare threads
+    (as many again) let the next request start meanwhile instead of queueing behind it.
+    """
 
     def __init__(self, threads: int, timeout_s: float) -> None:
         self.timeout_s = timeout_s
-        self._executor = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="caplan-plan")
+        self._slots = asyncio.Semaphore(threads)
+        self._executor = ThreadPoolExecutor(
+            max_workers=2 * threads, thread_name_prefix="caplan-plan"
+        )
 
     def deadline(self) -> float:
         """A new request's deadline on the ``time.monotonic`` clock."""
@@ -43,7 +51,8 @@ class PlanningPool:
     async def run(self, job: Callable[[float], T], deadline: float) -> T:
         """``job(deadline)`` in a planning thread; ``PlanningTimeout`` once the deadline passes.
 
-        A job still queued when its request times out or its client goes away never starts.
+        Waiting for a free slot counts against the deadline; a job whose request has timed out
+        or whose client has gone away before it started never starts.
         """
 
         def guarded() -> T:
@@ -53,17 +62,25 @@ class PlanningPool:
                 )
             return job(deadline)
 
-        loop = asyncio.get_running_loop()
-        future = loop.run_in_executor(self._executor, guarded)
-        wait = max(0.0, deadline - time.monotonic()) + GRACE_S
         try:
-            return await asyncio.wait_for(asyncio.shield(future), wait)
+            await asyncio.wait_for(self._slots.acquire(), max(0.0, deadline - time.monotonic()))
         except TimeoutError:
-            future.cancel()
-            raise PlanningTimeout("planning did not finish within the deadline") from None
-        except asyncio.CancelledError:
-            future.cancel()
-            raise
+            raise PlanningTimeout(
+                "the service was busy: the request waited for a free planner past its deadline"
+            ) from None
+        try:
+            future = asyncio.get_running_loop().run_in_executor(self._executor, guarded)
+            wait = max(0.0, deadline - time.monotonic()) + GRACE_S
+            try:
+                return await asyncio.wait_for(asyncio.shield(future), wait)
+            except TimeoutError:
+                future.cancel()
+                raise PlanningTimeout("planning did not finish within the deadline") from None
+            except asyncio.CancelledError:
+                future.cancel()
+                raise
+        finally:
+            self._slots.release()
 
     def shutdown(self) -> None:
         self._executor.shutdown(wait=False, cancel_futures=True)

@@ -82,12 +82,13 @@ async def plan_route(
     chosen = formats.choose(fmt, request.headers.get("accept"))
     raw = await read_body(request, service.settings.max_body_bytes)
 
-    def job(deadline: float) -> tuple[str, str]:
+    def job(deadline: float) -> tuple[bytes, str]:
         scenario, result = plan_job(raw, service, deadline)
-        return formats.render(result, chosen, scenario.grid)
+        text, media = formats.render(result, chosen, scenario.grid)
+        return text.encode(), media  # encoded in the thread too: answers can be megabytes
 
-    text, media = await service.pool.run(job, service.pool.deadline())
-    return Response(content=text, media_type=media)
+    body, media = await service.pool.run(job, service.pool.deadline())
+    return Response(content=body, media_type=media)
 
 
 class _ClientGone(Exception):
@@ -135,15 +136,21 @@ async def plan_stream_route(request: Request, service: ServiceDep) -> StreamingR
         nonlocal count
         if gone.is_set():
             raise _ClientGone
-        payload = {"type": "interval", "index": count, "interval": interval.model_dump(mode="json")}
-        line = _line(payload)
+        # Serialised here, in the thread: a long plan takes a while, the event loop must not wait.
+        line = b'{"type":"interval","index":%d,"interval":%s}\n' % (
+            count,
+            interval.model_dump_json().encode(),
+        )
         count += 1
         loop.call_soon_threadsafe(queue.put_nowait, line)
 
+    def job(deadline: float) -> bytes:
+        result = run_job(world, deadline, on_interval)
+        return b'{"type":"result","result":%s}\n' % result.model_dump_json().encode()
+
     async def produce() -> None:
         try:
-            result = await service.pool.run(lambda d: run_job(world, d, on_interval), deadline)
-            last = _line({"type": "result", "result": result.model_dump(mode="json")})
+            last = await service.pool.run(job, deadline)
         except CaplanError as exc:
             last = _line({"type": "error", "error": exc.to_dict()})
         except _ClientGone:  # pragma: no cover - nobody reads this any more
