@@ -7,7 +7,7 @@ Defaults come from ``CAPLAN_HOST``, ``CAPLAN_PORT`` and ``CAPLAN_WORKERS``; ever
 from __future__ import annotations
 
 import argparse
-import os
+from typing import Any
 
 NAME = "serve"
 HELP = "run the HTTP planning service (POST /v1/plan, /v1/plan/stream, /v1/predict, ...)"
@@ -15,29 +15,10 @@ HELP = "run the HTTP planning service (POST /v1/plan, /v1/plan/stream, /v1/predi
 APP_FACTORY = "caplan.api.app:create_app"
 
 
-def _env_int(key: str, default: int) -> int:
-    raw = os.environ.get(key, "").strip()
-    return int(raw) if raw.isdigit() else default
-
-
 def register(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--host",
-        default=os.environ.get("CAPLAN_HOST", "127.0.0.1"),
-        help="address to listen on (default 127.0.0.1; CAPLAN_HOST)",
-    )
-    parser.add_argument(
-        "--port",
-        type=int,
-        default=_env_int("CAPLAN_PORT", 8000),
-        help="TCP port (default 8000; CAPLAN_PORT)",
-    )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=_env_int("CAPLAN_WORKERS", 1),
-        help="worker processes (default 1; CAPLAN_WORKERS)",
-    )
+    parser.add_argument("--host", help="address to listen on (default 127.0.0.1; CAPLAN_HOST)")
+    parser.add_argument("--port", type=int, help="TCP port (default 8000; CAPLAN_PORT)")
+    parser.add_argument("--workers", type=int, help="worker processes (default 1; CAPLAN_WORKERS)")
     parser.add_argument(
         "--log-level",
         default="info",
@@ -46,22 +27,44 @@ def register(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _settings() -> Any:  # caplan.api.settings.Settings (mypy sees api/ as its own package)
+    """The service settings, with a bad CAPLAN_* variable reported by name (not a traceback)."""
+    import importlib
+
+    from pydantic import ValidationError
+
+    from caplan.errors import ScenarioError
+
+    try:
+        return importlib.import_module("caplan.api.settings").Settings()
+    except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        name = "CAPLAN_" + str(err["loc"][0]).upper() if err["loc"] else "CAPLAN_*"
+        raise ScenarioError(
+            f"{err['msg']} (got {err.get('input')!r})", field=name, code="INVALID_SETTING"
+        ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from caplan.errors import ScenarioError
 
-    if args.workers < 1:
-        raise ScenarioError(f"--workers must be >= 1, got {args.workers}", field="workers")
-    if not 0 <= args.port <= 65535:
-        raise ScenarioError(f"--port must be 0..65535, got {args.port}", field="port")
+    settings = _settings()  # every worker reads them again; this checks them once, up front
+    host = args.host if args.host is not None else settings.host
+    port = args.port if args.port is not None else settings.port
+    workers = args.workers if args.workers is not None else settings.workers
+    if workers < 1:
+        raise ScenarioError(f"--workers must be >= 1, got {workers}", field="workers")
+    if not 0 <= port <= 65535:
+        raise ScenarioError(f"--port must be 0..65535, got {port}", field="port")
     # The import string with factory=True lets uvicorn build the app in each worker process.
     uvicorn.run(
         APP_FACTORY,
         factory=True,
-        host=args.host,
-        port=args.port,
-        workers=args.workers,
+        host=host,
+        port=port,
+        workers=workers,
         log_level=args.log_level,
         access_log=False,
         timeout_graceful_shutdown=10,

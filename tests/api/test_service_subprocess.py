@@ -112,3 +112,12 @@ def test_two_workers_through_the_app_factory(tmp_path: Path) -> None:
         for _ in range(4):
             r = httpx.post(f"{url}/v1/plan", json=example("quickstart"), timeout=60)
             assert r.status_code == 200 and r.json()["status"] == "reached"
+
+
+def test_a_bad_setting_is_one_clear_line() -> None:
+    env = {**os.environ, "CAPLAN_WORKERS": "many"}
+    done = subprocess.run(
+        [sys.executable, "-m", "caplan", "serve"], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 2
+    assert "CAPLAN_WORKERS" in done.stderr and "Traceback" not in done.stderr
