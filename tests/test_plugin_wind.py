@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from fixtures.plugins.support import (
     BROKEN,
+    REPO,
     WIND,
     CliOutcome,
     plugin_site,
@@ -127,7 +128,10 @@ def test_the_example_packages_own_tests_pass_installed(site: Path) -> None:
 
 
 @pytest.mark.parametrize("deny", ["", "caplan-wind"])
-def test_a_real_server_lists_and_uses_installed_plugins(site: Path, deny: str) -> None:
+def test_a_real_server_lists_and_uses_installed_plugins(
+    site: Path, deny: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.syspath_prepend(str(REPO))  # plain `pytest` puts tests/ on the path, not the repo
     from benchmarks.load import Server  # `caplan serve` on a free loopback port
 
     env = {"PYTHONPATH": str(site), "CAPLAN_WARM_UP": "0", "CAPLAN_PLUGINS_DENY": deny}
