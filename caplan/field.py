@@ -11,14 +11,20 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-from functools import cached_property
 from decimal import Decimal
 from fractions import Fraction
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
 
-from caplan.kernels import padded_values, spread_keys, spread_min_into, sweep_keys
+from caplan.kernels import (
+    padded_values,
+    ring_spread,
+    spread_keys,
+    spread_min_into,
+    sweep_keys,
+)
 from caplan.plugin import NeighborhoodPlugin
 
 __all__ = [
@@ -172,7 +178,19 @@ _UNIT_MOORE = frozenset((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx
 _UNIT_VON_NEUMANN = frozenset({(1, 0), (-1, 0), (0, 1), (0, -1)})
 
 
-def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray) -> bool:
+def _sweep_buffer(scratch: dict[int, IntArray] | None, size: int) -> IntArray:
+    """A flat int64 array of ``size`` filled with NEVER, reused within one field build."""
+    if scratch is None:
+        return np.full(size, NEVER, dtype=np.int64)
+    buf = scratch.get(size)
+    if buf is None:
+        buf = scratch[size] = np.empty(size, dtype=np.int64)
+    buf.fill(NEVER)
+    return buf
+
+
+def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray,
+                  scratch: dict[int, IntArray] | None = None) -> bool:
     """field = min(field, T of the group) in one compiled spread; False if it does not apply."""
     first = group[0]
     offsets = np.asarray(first.offsets, dtype=np.int64).reshape(-1, 2)
@@ -191,7 +209,7 @@ def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray) 
     edge = int(q)
     if first.through_walls and shape in (_UNIT_MOORE, _UNIT_VON_NEUMANN):
         # Through walls a unit neighbourhood needs no queue: two raster sweeps are exact.
-        value = padded_values(None, (height, width), pad, int(NEVER))
+        value = _sweep_buffer(scratch, (height + 2 * pad) * pwidth)
         np.minimum.at(value, src, keys)
         sweep_keys(value, pad, pwidth, height, width, shape == _UNIT_MOORE, edge)
     else:
@@ -202,18 +220,76 @@ def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray) 
                     np.ascontiguousarray(src[order], dtype=np.int64),
                     np.ascontiguousarray(keys[order]), edge, limit)
     # With an extent all keys are equal (see _group_key): d <= m is value <= key + m * q.
-    vmax = NEVER - 1 if first.max_extent is None else int(keys[0]) + first.max_extent * q
+    # Without one, no value exceeds the overflow bound checked above: a tight vmax lets the
+    # kernel divide in floating point (exact below 2**52) instead of integer division.
+    bound = latest * p + (height * width + 1) * q
+    vmax = bound if first.max_extent is None else int(keys[0]) + first.max_extent * q
     spread_min_into(value, pad, pwidth, height, width, int(p), int(vmax),
                     field.reshape(-1))
     return True
 
 
+def _ring_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
+    """A single-cell, unbounded unit Moore / von Neumann obstacle through walls."""
+    if not (obstacle.through_walls and obstacle.max_extent is None and len(obstacle.seed) == 1):
+        return False
+    shape = frozenset(map(tuple, obstacle.offsets.tolist()))
+    if shape not in (_UNIT_MOORE, _UNIT_VON_NEUMANN):
+        return False
+    p, q = obstacle.rate.numerator, obstacle.rate.denominator
+    return bool(obstacle.appears_at + (height + width + 2) * q + p < 2**61)
+
+
+def _add_rings(height: int, width: int, singles: list[ObstacleModel], field: IntArray) -> None:
+    """field = min(field, T of each obstacle), each spread ring by ring as far as it matters.
+
+    An obstacle stops where the ones already spread are a step ahead all round it, each at
+    least as fast in its metric: a von Neumann obstacle counts half its rate against a Moore one
+    (it may need two steps for one Moore step). Exact rates are compared through their ranks.
+    Fastest first, so that later ones stop soon.
+    """
+    moore = [frozenset(map(tuple, o.offsets.tolist())) == _UNIT_MOORE for o in singles]
+    order = sorted(range(len(singles)), key=lambda i: (-singles[i].rate, not moore[i]))
+    against_moore = [o.rate if m else o.rate / 2 for o, m in zip(singles, moore, strict=True)]
+    values = sorted({o.rate for o in singles} | set(against_moore))
+    rank = {v: r for r, v in enumerate(values)}
+    ahead_of_moore = np.array([rank[v] for v in against_moore], dtype=np.int64)
+    ahead_of_vn = np.array([rank[o.rate] for o in singles], dtype=np.int64)
+    rings = np.full(height * width, NEVER, dtype=np.int64)
+    owner = np.full(height * width, -1, dtype=np.int32)
+    budget = height * width // 4
+    swept = []
+    for i in order:
+        o = singles[i]
+        done = ring_spread(rings, owner, height, width, int(o.seed[0, 0]), int(o.seed[0, 1]),
+                           o.appears_at, o.rate.numerator, o.rate.denominator, moore[i], i,
+                           ahead_of_moore if moore[i] else ahead_of_vn, rank[o.rate], budget)
+        if done < 0:
+            swept.append(o)  # it matters far and wide: one sweep of the grid is cheaper
+    np.minimum(field, rings.reshape(height, width), out=field)
+    walls = np.zeros((height, width), dtype=np.bool_)  # through walls: walls play no part
+    scratch: dict[int, IntArray] = {}
+    for o in swept:
+        if not _spread_group(walls, [o], field, scratch):
+            np.minimum(field, _legacy_occupancy(o, walls), out=field)
+
+
 def _add_obstacles(walls: BoolGrid, obstacles: Iterable[ObstacleModel], field: IntArray) -> None:
+    height, width = walls.shape
     groups: dict[tuple[object, ...], list[ObstacleModel]] = {}
     for obstacle in obstacles:
         groups.setdefault(_group_key(obstacle), []).append(obstacle)
+    # An obstacle alone in its group would cost a whole-grid sweep; ring by ring it costs the
+    # area where it can still be first.
+    singles = [g[0] for g in groups.values() if len(g) == 1 and _ring_ready(g[0], height, width)]
+    if singles:
+        _add_rings(height, width, singles, field)
+    taken = {id(o) for o in singles}
+    scratch: dict[int, IntArray] = {}
     for group in groups.values():
-        if not _spread_group(walls, group, field):
+        if len(group) == 1 and id(group[0]) in taken:
+            continue
+        if not _spread_group(walls, group, field, scratch):
             for obstacle in group:
                 np.minimum(field, _legacy_occupancy(obstacle, walls), out=field)
 

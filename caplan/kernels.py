@@ -18,10 +18,11 @@ import numpy.typing as npt
 
 from caplan._jit import njit
 
-__all__ = ["padded_values", "spread_keys", "spread_min_into", "sweep_keys"]
+__all__ = ["padded_values", "ring_spread", "spread_keys", "spread_min_into", "sweep_keys"]
 
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
+I32Array = npt.NDArray[np.int32]
 
 _NEVER = np.int64(2**62)
 
@@ -149,3 +150,73 @@ def spread_min_into(value: IntArray, pad: int, pwidth: int, height: int, width: 
             if t < field[out + x]:
                 field[out + x] = t
     return field
+
+
+@njit
+def _ring_cell(field: IntArray, owner: I32Array, i: int, t: int, me: int,
+               ahead: IntArray, mine: int) -> int:
+    """Lower field[c] to t (owned by obstacle ``me``); 1 if this obstacle may still matter
+    beyond c: it is first here, ties, or the one ahead is not provably as fast (rank)."""
+    v = field[i]
+    if t < v:
+        field[i] = t
+        owner[i] = me
+        return 1
+    if v >= t:
+        return 1
+    return 1 if ahead[owner[i]] < mine else 0
+
+
+@njit
+def ring_spread(field: IntArray, owner: I32Array, height: int, width: int, sx: int, sy: int,
+                appears: int, p: int, q: int, diagonal: bool, me: int, ahead: IntArray,
+                mine: int, budget: int) -> int:
+    """One single-cell obstacle through walls, ring by ring: field = min(field, a + ceil(k / r)).
+
+    Ring k is the square (``diagonal``: Moore) or diamond (von Neumann) at distance k from the
+    seed, where the obstacle arrives at ``a + ceil(k q / p)``. The spread ends after a ring
+    where every cell is at least one step earlier already, each by an obstacle at least as
+    fast in this obstacle's metric (``ahead[owner] >= mine``: ranks of exact rates): past that
+    ring those obstacles stay ahead. ``owner`` records who set each cell. Returns the rings
+    done, or -1 once more than ``budget`` cells are visited (rings are scattered writes: past a
+    point a whole-grid sweep is cheaper; what was written is right and stays).
+    """
+    visited = 0
+    reach = max(sx, width - 1 - sx, sy, height - 1 - sy)
+    if not diagonal:
+        reach = max(sx, width - 1 - sx) + max(sy, height - 1 - sy)
+    for k in range(reach + 1):
+        t = appears + (k * q + p - 1) // p
+        live = 0
+        if diagonal:
+            x0 = max(0, sx - k)
+            x1 = min(width - 1, sx + k)
+            for y in (sy - k, sy + k):
+                if 0 <= y < height:
+                    row = y * width
+                    for x in range(x0, x1 + 1):
+                        live |= _ring_cell(field, owner, row + x, t, me, ahead, mine)
+                if k == 0:
+                    break
+            y0 = max(0, sy - k + 1)
+            y1 = min(height - 1, sy + k - 1)
+            for x in (sx - k, sx + k):
+                if k > 0 and 0 <= x < width:
+                    for y in range(y0, y1 + 1):
+                        live |= _ring_cell(field, owner, y * width + x, t, me, ahead, mine)
+        else:
+            for dy in range(-k, k + 1):
+                y = sy + dy
+                if not 0 <= y < height:
+                    continue
+                dx = k - abs(dy)
+                if 0 <= sx - dx < width:
+                    live |= _ring_cell(field, owner, y * width + sx - dx, t, me, ahead, mine)
+                if dx > 0 and sx + dx < width:
+                    live |= _ring_cell(field, owner, y * width + sx + dx, t, me, ahead, mine)
+        if live == 0:
+            return k + 1
+        visited += 8 * k + 1 if diagonal else 4 * k + 1
+        if visited > budget:
+            return -1
+    return reach + 1

@@ -152,3 +152,21 @@ def test_sweep_matches_queue_on_a_big_open_grid() -> None:
         for i in range(12)
     ]
     np.testing.assert_array_equal(build_field(walls, obstacles), reference_field(walls, obstacles))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31), st.integers(1, 40), st.integers(5, 60), st.integers(5, 60))
+def test_rings_of_many_distinct_rates_equal_reference(seed: int, k: int, height: int,
+                                                      width: int) -> None:
+    # Single-cell fronts of all different rates spread ring by ring and stop where the faster
+    # ones are ahead all round; walls are in the field but must not count as "ahead".
+    rng = np.random.default_rng(seed)
+    walls = rng.random((height, width)) < 0.15
+    obstacles = [
+        ObstacleModel(str(i), np.array([[rng.integers(0, width), rng.integers(0, height)]]),
+                      Fraction(int(rng.integers(1, 40)), int(rng.integers(1, 12))),
+                      Moore() if rng.random() < 0.5 else VonNeumann(),
+                      int(rng.integers(0, 6)), None, True)
+        for i in range(k)
+    ]
+    np.testing.assert_array_equal(build_field(walls, obstacles), reference_field(walls, obstacles))
