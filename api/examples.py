@@ -1,7 +1,8 @@
 """The paper's scenarios, shipped with the package as OpenAPI request examples.
 
-``api/examples/*.json`` are copies of the repository's ``examples/*.json`` (a test keeps them
-equal), so an installed service documents itself without the source tree.
+``api/scenarios/*.json`` (package data ``caplan.api.scenarios``) are copies of the repository's
+``examples/*.json`` (a test keeps them equal), so an installed service documents itself without
+the source tree.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ __all__ = ["openapi_examples", "scenarios"]
 @functools.cache
 def scenarios() -> dict[str, dict[str, Any]]:
     """Example name (file stem) -> scenario, sorted by name."""
-    folder = resources.files(__package__ or "caplan.api") / "examples"
+    folder = resources.files(__package__ or "caplan.api") / "scenarios"
     found: dict[str, dict[str, Any]] = {}
     for entry in sorted(folder.iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".json"):
