@@ -231,7 +231,7 @@ def test_memory_of_the_largest_request() -> None:
         "grid": {"width": 2000, "height": 2000},
         "start": [0, 0],
         "goal": [1999, 1999],
-        "obstacles": [{"cells": [[1000, 1000]], "rate": 0.5}],
+        "obstacles": [{"cells": [[1000, 1000]], "rate": 0.25}],
         "planner": {"name": "exact_time"},
     }
     with Server(workers=1, env={"CAPLAN_MAX_CELLS": str(cells), "CAPLAN_PLAN_TIMEOUT_S": "60"}
