@@ -91,7 +91,7 @@ def plan(url: str, scenario: dict[str, Any]) -> httpx.Response:
 
 
 def with_(**changes: Any) -> dict[str, Any]:
-    scenario = json.loads(json.dumps(QUICKSTART))
+    scenario: dict[str, Any] = json.loads(json.dumps(QUICKSTART))
     scenario.update(changes)
     return scenario
 
@@ -224,10 +224,11 @@ def test_depth_limit(locked: tuple[Server, Path]) -> None:
 # -- the container ---------------------------------------------------------------------------
 
 def test_serve_listens_on_loopback_by_default() -> None:
-    from caplan.cli import build_parser
+    import importlib
 
-    args = build_parser().parse_args(["serve"])
-    assert args.host == "127.0.0.1"
+    # caplan serve takes its --host default from the settings (CAPLAN_HOST).
+    settings = importlib.import_module("caplan.api.settings").Settings
+    assert settings.model_fields["host"].default == "127.0.0.1"
 
 
 def test_container_runs_unprivileged_with_a_read_only_root() -> None:
