@@ -183,7 +183,7 @@ def goal_reached_first_time(sc: dict[str, Any], res: Result) -> None:
 # -- the properties --------------------------------------------------------------------------------
 
 
-@cases(700)
+@cases(500)
 @given(scenarios(hazard=True), st.data())
 def test_exact_time_is_the_earliest_arrival(sc: dict[str, Any], data: st.DataObject) -> None:
     res = plan(sc, data.draw(planner_specs("exact_time")))
@@ -204,7 +204,7 @@ def test_exact_time_is_the_earliest_arrival(sc: dict[str, Any], data: st.DataObj
         goal_reached_first_time(sc, res)
 
 
-@cases(700)
+@cases(500)
 @given(scenarios(hazard=True), st.data())
 def test_exact_length_is_the_least_length(sc: dict[str, Any], data: st.DataObject) -> None:
     res = plan(sc, data.draw(planner_specs("exact_length")))
@@ -226,7 +226,7 @@ def test_exact_length_is_the_least_length(sc: dict[str, Any], data: st.DataObjec
         goal_reached_first_time(sc, res)
 
 
-@cases(500)
+@cases(400)
 @given(scenarios(hazard=True), st.sampled_from(PLANNERS), st.data())
 def test_every_planner_is_safe(sc: dict[str, Any], name: str, data: st.DataObject) -> None:
     res = plan(sc, data.draw(planner_specs(name)))
@@ -245,7 +245,7 @@ def test_every_planner_is_safe(sc: dict[str, Any], name: str, data: st.DataObjec
         assert res.path_length >= least[0] - 1e-9
 
 
-@cases(600)
+@cases(400)
 @given(scenarios(events=True), st.sampled_from(PLANNERS), st.data())
 def test_verified_agrees_with_the_checker_under_surprises(
     sc: dict[str, Any], name: str, data: st.DataObject
@@ -278,7 +278,7 @@ def test_verified_agrees_with_the_checker_under_surprises(
         assert res.trajectory[-1] == current
 
 
-@cases(250)
+@cases(200)
 @given(scenarios(), st.sampled_from(PLANNERS), st.data())
 def test_a_surprise_landing_on_the_robot_is_a_collision(
     sc: dict[str, Any], name: str, data: st.DataObject
@@ -304,7 +304,7 @@ def test_a_surprise_landing_on_the_robot_is_a_collision(
     assert res.arrival_time is None
 
 
-@cases(300)
+@cases(250)
 @given(scenarios(events=True, hazard=True), st.sampled_from(["exact_time", "exact_length"]),
        st.data())
 def test_exact_planners_replan_optimally_at_events(

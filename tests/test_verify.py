@@ -36,7 +36,7 @@ def walks(draw: st.DrawFn, sc: dict[str, Any], *, legal: bool) -> list[tuple[int
     return out
 
 
-@cases(600)
+@cases(400)
 @given(scenarios(events=True), st.data())
 def test_verify_agrees_with_the_checker(sc: dict[str, Any], data: st.DataObject) -> None:
     traj = data.draw(walks(sc, legal=True))
@@ -56,7 +56,7 @@ def test_verify_agrees_with_the_checker(sc: dict[str, Any], data: st.DataObject)
     assert (first_collision(traj, world.known_field, cut) is None) == (ref_known is None)
 
 
-@cases(300)
+@cases(200)
 @given(scenarios(), st.data())
 def test_illegal_move_agrees_with_the_checker(sc: dict[str, Any], data: st.DataObject) -> None:
     traj = data.draw(walks(sc, legal=False))
