@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
 from caplan.field import ObstacleModel
-from caplan.plugin import StepContext, StepDecision
+from caplan.plugin import StepContext, StepDecision, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import SearchOutcome, search_cells, search_labels
@@ -137,7 +137,8 @@ class _Run:
             max_time=self.world.max_time,
         )
         assert self.world.step_policy is not None
-        decision = self.world.step_policy.choose(ctx)
+        with plugin_call(self.world.step_policy, "choose", field="planner.step_policy"):
+            decision = self.world.step_policy.choose(ctx)
         steps, considered = _read_decision(decision, self.world.scenario.planner.step_policy.name)
         ts = max(1, min(steps, self.world.max_time - self.t))
         while True:

@@ -25,6 +25,8 @@ absolute column and row differences, as float arrays)::
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, ClassVar
@@ -32,6 +34,8 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
+
+from caplan.errors import BrokenPluginError, CaplanError
 
 __all__ = [
     "API_VERSION",
@@ -45,6 +49,7 @@ __all__ = [
     "StepDecision",
     "StepPolicyPlugin",
     "offset_lengths",
+    "plugin_call",
 ]
 
 API_VERSION = 1
@@ -195,3 +200,23 @@ GROUPS: dict[str, type[Plugin]] = {
 def offset_lengths(offsets: IntArray) -> FloatArray:
     """Euclidean length of each move."""
     return np.hypot(offsets[:, 0], offsets[:, 1]).astype(np.float64)
+
+
+@contextmanager
+def plugin_call(plugin: Plugin, method: str, *, field: str | None = None) -> Iterator[None]:
+    """Run a plugin's method; anything it raises becomes a ``BrokenPluginError`` naming it.
+
+    Foreign code failing at run time must read as that plugin's fault, with its name and module,
+    never as an internal error of caplan (or a 500 from the service).
+    """
+    try:
+        yield
+    except CaplanError:
+        raise
+    except Exception as exc:
+        who = plugin.name or type(plugin).__name__
+        raise BrokenPluginError(
+            f"{plugin.kind or 'plugin'} plugin {who!r} ({type(plugin).__module__}) failed in "
+            f"{method}(): {type(exc).__name__}: {exc}",
+            field=field,
+        ) from exc

@@ -13,7 +13,7 @@ from typing import Literal, cast
 import numpy as np
 import numpy.typing as npt
 
-from caplan.errors import LimitExceeded, ScenarioError
+from caplan.errors import BrokenPluginError, LimitExceeded, ScenarioError
 from caplan.field import (
     NEVER,
     ObstacleModel,
@@ -29,6 +29,7 @@ from caplan.plugin import (
     ObstacleView,
     StepPolicyPlugin,
     offset_lengths,
+    plugin_call,
 )
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
 from caplan.scenario import AddObstacleEvent, Cell, Obstacle, Scenario, rate_fraction
@@ -102,10 +103,17 @@ class World:
         cached = self._h_cache.get(goal)
         if cached is None:
             ys, xs = np.indices(self.walls.shape, dtype=np.float64)
-            est = self.heuristic.estimate(np.abs(xs - goal[0]), np.abs(ys - goal[1]))
-            cached = np.ascontiguousarray(
-                np.asarray(est, dtype=np.float64).ravel() * self.heuristic_scale
-            )
+            with plugin_call(self.heuristic, "estimate", field="planner.heuristic"):
+                est = self.heuristic.estimate(np.abs(xs - goal[0]), np.abs(ys - goal[1]))
+                cached = np.ascontiguousarray(
+                    np.asarray(est, dtype=np.float64).reshape(-1) * self.heuristic_scale
+                )
+            if cached.size != self.walls.size:
+                raise BrokenPluginError(
+                    f"heuristic {self.heuristic_name!r} returned {cached.size} estimates for "
+                    f"{self.walls.size} cells",
+                    field="planner.heuristic",
+                )
             self._h_cache.clear()
             self._h_cache[goal] = cached
         return cached
@@ -145,7 +153,8 @@ def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
         NeighborhoodPlugin,
         registry.build("caplan.neighborhoods", spec_name, params, field=where),
     )
-    offsets = np.asarray(plugin.offsets(), dtype=np.int64)
+    with plugin_call(plugin, "offsets", field=where):
+        offsets = np.asarray(plugin.offsets(), dtype=np.int64)
     if offsets.ndim != 2 or offsets.shape[1] != 2 or len(offsets) == 0:
         raise ScenarioError(
             f"neighbourhood {spec_name!r} gave offsets of shape {offsets.shape}, expected (n, 2)",
@@ -218,11 +227,12 @@ def _choose_heuristic(
             HeuristicPlugin,
             registry.build("caplan.heuristics", spec.name, spec.params, field="planner.heuristic"),
         )
-        factor = plugin.admissibility_factor(offsets, costs)
+        with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
+            factor = float(plugin.admissibility_factor(offsets, costs))
+            per_move = np.asarray(plugin.estimate(np.abs(offsets[:, 0]).astype(float),
+                                                  np.abs(offsets[:, 1]).astype(float)))
         if factor > 1.0 + 1e-9 and not scenario.planner.allow_inadmissible:
-            worst = int(np.argmax(
-                plugin.estimate(np.abs(offsets[:, 0]).astype(float),
-                                np.abs(offsets[:, 1]).astype(float)) / costs))
+            worst = int(np.argmax(per_move / costs))
             raise ScenarioError(
                 f"heuristic {spec.name!r} is not admissible for {cost_kind} with this robot: it "
                 f"overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
