@@ -323,7 +323,7 @@ def _exact_floor(values: FloatArray, per_step: float) -> IntArray:
 
 
 def hazard_occupancy(arrival: FloatArray, per_step: float) -> IntArray:
-    """T of a hazard raster: ``floor(arrival / per_step)``, NaN = never, negative times = 0."""
+    """T of a hazard raster: ``floor(arrival / per_step)``, NaN = never (negatives clip to 0)."""
     values = np.asarray(arrival, dtype=np.float64)
     never = np.isnan(values)
     out = np.full(values.shape, NEVER, dtype=np.int64)

@@ -228,10 +228,11 @@ class Hazard(_Model):
                     {"row": y, "got": len(row), "want": width},
                 )
             for x, v in enumerate(row):
-                if v is not None and not math.isfinite(v):
+                if v is not None and not (math.isfinite(v) and v >= 0):
                     raise PydanticCustomError(
                         "invalid_hazard",
-                        "arrival row {row}, column {col} is {value}; use null for never",
+                        "arrival row {row}, column {col} is {value}; arrival times are >= 0 "
+                        "(use null for never reached)",
                         {"row": y, "col": x, "value": v},
                     )
         return rows
@@ -357,9 +358,12 @@ def load_scenario(data: Scenario | dict[str, Any]) -> Scenario:
     except ValidationError as exc:
         details = [_describe(e) for e in exc.errors(include_url=False)]
         first = details[0]
+        code = None
+        if first["field"] == "planner.name" and first["type"] == "literal_error":
+            code = "UNKNOWN_PLUGIN"  # a planner is chosen by name, like the plugin kinds
         message = first["message"]
         if "value" in first:
             message = f"{message} (got {_short(first['value'])})"
         if len(details) > 1:
             message += f" (and {len(details) - 1} more problem(s))"
-        raise ScenarioError(message, field=first["field"], details=details) from None
+        raise ScenarioError(message, field=first["field"], code=code, details=details) from None

@@ -161,7 +161,8 @@ def test_unknown_plugin(changes: dict[str, Any], field: str) -> None:
 
 
 def test_unknown_planner_name() -> None:
-    refuse(base(planner={"name": "dijkstra"}), field="planner.name", says=["'dijkstra'"])
+    refuse(base(planner={"name": "dijkstra"}), field="planner.name", says=["'dijkstra'"],
+           code="UNKNOWN_PLUGIN")
     with pytest.raises(ScenarioError) as caught:
         caplan.plan(base(), planner="dijkstra")
     assert caught.value.field == "planner.name" and "'dijkstra'" in caught.value.message
