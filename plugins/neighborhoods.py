@@ -65,9 +65,15 @@ class VonNeumann(NeighborhoodPlugin):
 
 
 class CustomParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(
+        extra="forbid",
+        # What `caplan plugins --check` checks the plugin with (it has no defaults).
+        json_schema_extra={"examples": [{"offsets": [[1, 0], [0, 1], [-1, 0], [0, -1], [2, 1]]}]},
+    )
     offsets: list[tuple[int, int]] = Field(
-        min_length=1, max_length=1024, description="[dx, dy] moves; (0, 0) is not allowed"
+        min_length=1,
+        max_length=1024,
+        description="[dx, dy] moves; (0, 0) is not allowed",
     )
 
     @field_validator("offsets")

@@ -285,7 +285,14 @@ def test_example_params_come_from_the_schema_or_the_defaults(builtins: Registry)
 
     assert example_params(type("A", (_Hood,), {"Params": WithExamples})) == [{"k": 2}, {"k": 3}]
     assert example_params(builtin(builtins, "caplan.neighborhoods", "moore")) == [{}]
-    assert example_params(builtin(builtins, "caplan.neighborhoods", "custom")) == []
+    assert example_params(builtin(builtins, "caplan.neighborhoods", "custom")) == [
+        {"offsets": [[1, 0], [0, 1], [-1, 0], [0, -1], [2, 1]]}
+    ]
+
+    class NoDefaults(BaseModel):
+        k: int = Field(ge=1)
+
+    assert example_params(type("B", (_Hood,), {"Params": NoDefaults})) == []
 
 
 def test_check_plugin_dispatches_on_the_kind(builtins: Registry) -> None:
