@@ -10,7 +10,7 @@ import numpy.typing as npt
 
 from caplan.engine import IntervalCallback, run
 from caplan.errors import ScenarioError
-from caplan.field import occupied_at
+from caplan.field import NEVER, occupied_at
 from caplan.limits import InputLimits
 from caplan.registry import Registry
 from caplan.result import Result
@@ -76,7 +76,8 @@ def predict(
     if isinstance(at, bool) or not isinstance(at, int | np.integer) or at < 0:
         raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
     world = prepare(scenario, registry=registry, limits=limits)
-    return occupied_at(world.true_field, int(at))
+    # Past every finite occupancy time the map no longer changes; keep clear of the sentinel.
+    return occupied_at(world.true_field, min(int(at), int(NEVER) - 1))
 
 
 def warm_up(registry: Registry | None = None) -> float:

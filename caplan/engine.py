@@ -202,7 +202,9 @@ class _Run:
 
     def _record(self, proposal: _Proposal, executed: int) -> None:
         plan = [] if proposal.path is None else [(x, y) for x, y in proposal.path.tolist()]
-        interval = Interval(
+        # model_construct: the data is ours and already typed; validating a 10^5-cell plan would
+        # hold the GIL for a good part of a second and stall the service's event loop.
+        interval = Interval.model_construct(
             start_time=self.t,
             step=proposal.step,
             horizon=proposal.horizon,
@@ -239,7 +241,7 @@ class _Run:
         traj = np.asarray(self.trajectory, dtype=np.float64)
         length = float(np.hypot(*np.diff(traj, axis=0).T).sum()) if len(traj) > 1 else 0.0
         self._check_deadline()
-        return Result(
+        return Result.model_construct(
             status=status,
             arrival_time=self.t if status == "reached" else None,
             path_length=length,
