@@ -34,6 +34,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated sections: " + ", ".join(SECTIONS))
     parser.add_argument("--repeat", type=int, default=None, help="runs per timing (default 5)")
     parser.add_argument("--out", type=Path, default=None, help="results directory")
+    parser.add_argument("--keep", action="store_true",
+                        help="put the sections not run now into latest.md from their last JSON")
     args = parser.parse_args(argv)
     chosen = [s.strip() for s in args.only.split(",") if s.strip()]
     unknown = [s for s in chosen if s not in SECTIONS]
@@ -48,10 +50,19 @@ def main(argv: list[str] | None = None) -> int:
         "machine": machine_info(),
         "sections": {},
     }
-    for name in chosen:
+    for name in SECTIONS:
+        if name not in chosen:
+            # A section not run now keeps its last results, so latest.md stays whole.
+            earlier = out / f"{name}.json"
+            if args.keep and earlier.exists():
+                results["sections"][name] = json.loads(earlier.read_text())
+            continue
         began = time.perf_counter()
         section = SECTIONS[name](cfg)
         section["seconds"] = time.perf_counter() - began
+        section["measured"] = {"when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                               "load_average": machine_info()["load_average"],
+                               "repeat": cfg.repeat}
         results["sections"][name] = section
         (out / f"{name}.json").write_text(json.dumps(section, indent=1) + "\n")
         print(f"[{name}: {section['seconds']:.1f} s]", file=sys.stderr, flush=True)

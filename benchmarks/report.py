@@ -124,7 +124,14 @@ def markdown(results: dict[str, Any]) -> str:
     makers = {"static": _static, "fronts": _fronts, "paper": _paper, "growth": _growth}
     for name, make in makers.items():
         if name in results["sections"]:
-            lines += [*make(results["sections"][name]), ""]
+            section = results["sections"][name]
+            body = make(section)
+            when = section.get("measured")
+            if when:  # which run these numbers are from (sections may come from separate runs)
+                body[1:1] = ["", f"_Measured {when['when']}, load average "
+                             f"{[round(x, 1) for x in when['load_average'] or []]}, "
+                             f"{when['repeat']} runs._"]
+            lines += [*body, ""]
     problems = [p for s in results["sections"].values() for p in s.get("problems", [])]
     lines += ["## Answer checks", ""]
     lines += [f"- {p}" for p in problems] or ["- every checked answer agreed"]

@@ -27,7 +27,7 @@ import numpy.typing as npt
 from caplan._jit import njit
 from caplan.astar import heap_pop, heap_push, heuristic_at
 
-__all__ = ["jps_cells"]
+__all__ = ["direct_corner", "jps_cells"]
 
 IntArray = npt.NDArray[np.int64]
 I32Array = npt.NDArray[np.int32]
@@ -191,3 +191,43 @@ def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, h
                        hkind, hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2, items,
                        meta)
     return 2
+
+
+@njit
+def _walk(occ: IntArray, x: int, step: int, n: int, sx: int, sy: int, horizon: int,
+          cutting: bool) -> int:
+    """Cell reached after ``n`` moves of ``step`` from x, or -1 if one is not allowed.
+
+    ``sx``/``sy`` are the two cells a diagonal passes (0 for a straight step)."""
+    for _ in range(n):
+        if occ[x + step] <= horizon:
+            return -1
+        if sx != 0 and not cutting and (occ[x + sx] <= horizon or occ[x + sy] <= horizon):
+            return -1
+        x += step
+    return x
+
+
+@njit
+def direct_corner(occ: IntArray, pwidth: int, s: int, goal: int, horizon: int,
+                  cutting: bool) -> int:
+    """The bend of a free path as long as the octile distance (diagonal run then straight run,
+    or the other way round), or -1. Such a path is shortest: nothing is shorter on any map."""
+    sy_ = s // pwidth
+    gy_ = goal // pwidth
+    dx = (goal - gy_ * pwidth) - (s - sy_ * pwidth)
+    dy = gy_ - sy_
+    ux = (dx > 0) - (dx < 0)
+    uy = (dy > 0) - (dy < 0)
+    diag = min(abs(dx), abs(dy))
+    rest = max(abs(dx), abs(dy)) - diag
+    dstep = ux + uy * pwidth
+    straight = ux if abs(dx) > abs(dy) else uy * pwidth
+    # Diagonal first, then straight.
+    bend = _walk(occ, s, dstep, diag, ux, uy * pwidth, horizon, cutting)
+    if bend >= 0 and _walk(occ, bend, straight, rest, 0, 0, horizon, cutting) >= 0:
+        return bend
+    bend = _walk(occ, s, straight, rest, 0, 0, horizon, cutting)
+    if bend >= 0 and _walk(occ, bend, dstep, diag, ux, uy * pwidth, horizon, cutting) >= 0:
+        return bend
+    return -1

@@ -41,7 +41,7 @@ from caplan.astar import (
     trace_path,
 )
 from caplan.errors import PlanningTimeout
-from caplan.jps import jps_cells
+from caplan.jps import direct_corner, jps_cells
 from caplan.plugin import HeuristicPlugin
 from caplan.world import Moves
 
@@ -283,6 +283,20 @@ def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: 
     ws.parent[s] = -1
     ws.seen[s] = gen
     ws.k1[0], ws.k2[0], ws.items[0] = 0.0, 0.0, s
+    if corner_rule is not None:
+        # A free path as long as the octile distance is shortest: take it without a search
+        # (open maps, where JPS would scan every row beside the diagonal).
+        bend = direct_corner(grid.occ, grid.pwidth, s, goal_idx, horizon, corner_rule)
+        if bend >= 0:
+            if bend in (s, goal_idx):  # one straight or one diagonal run
+                ws.parent[goal_idx] = s
+            else:
+                ws.parent[goal_idx] = bend
+                ws.parent[bend] = s
+            path = trace_path(ws.parent, s, goal_idx, grid.pwidth, grid.pad)
+            steps = np.diff(path, axis=0)
+            length = float(np.hypot(steps[:, 0], steps[:, 1]).sum()) if len(steps) else 0.0
+            return _Found(path, length, 0, False)
     meta = np.array([1, 0, -1, 0], dtype=np.int64)
     n_moves = 8 if corner_rule is not None else len(moves.dx)
     while True:

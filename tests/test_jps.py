@@ -200,3 +200,31 @@ def test_a_passed_deadline_stops_the_search_between_chunks(method: str) -> None:
     out = search_cells(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60),
                        flowing=False, budget=4)
     assert out.path is not None and tuple(out.path[-1]) == (119, 60)
+
+
+def test_a_free_octile_path_is_taken_without_a_search() -> None:
+    walls = np.zeros((30, 40), dtype=np.bool_)
+    out = run(walls, (2, 3), (37, 20), False, "jps")
+    assert out.path is not None and out.expanded == 0
+    assert path_length(out.path) == pytest.approx(17 * SQRT2 + 18)
+    assert_valid(out.path, walls, (2, 3), (37, 20), False)
+    # Block the diagonal-first way: the straight-first way is as short and still free.
+    walls[10, 9] = True
+    out = run(walls, (2, 3), (37, 20), False, "jps")
+    assert out.path is not None and out.expanded == 0
+    assert path_length(out.path) == pytest.approx(17 * SQRT2 + 18)
+    assert_valid(out.path, walls, (2, 3), (37, 20), False)
+    # Block both: a real search, same length as the reference.
+    walls[3:18, 25] = True
+    walls[12:28, 13] = True
+    out = run(walls, (2, 3), (37, 20), False, "jps")
+    expect = astar_static(walls.tolist(), (2, 3), (37, 20))
+    assert out.path is not None and out.expanded > 0
+    assert path_length(out.path) == pytest.approx(expect)
+    # A pure diagonal and a pure straight run, and start == goal.
+    for goal in ((12, 13), (2, 29), (2, 3)):
+        clear = np.zeros((30, 40), dtype=np.bool_)
+        out = run(clear, (2, 3), goal, True, "jps")
+        assert out.path is not None and tuple(out.path[-1]) == goal
+        assert path_length(out.path) == pytest.approx(
+            astar_static(clear.tolist(), (2, 3), goal, corner_cutting=True))
