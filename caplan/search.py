@@ -62,6 +62,7 @@ Method = Literal["auto", "astar", "jps"]
 _PAUSED, _FOUND, _EXHAUSTED = 0, 1, 2
 _BUDGET = 1 << 16  # expansions between deadline checks (a few milliseconds)
 _NO_ARRAY = np.zeros(1, dtype=np.float64)
+_SQRT2 = float(np.sqrt(2.0))
 
 
 @dataclass(frozen=True)
@@ -294,8 +295,8 @@ def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: 
                 ws.parent[goal_idx] = bend
                 ws.parent[bend] = s
             path = trace_path(ws.parent, s, goal_idx, grid.pwidth, grid.pad)
-            steps = np.diff(path, axis=0)
-            length = float(np.hypot(steps[:, 0], steps[:, 1]).sum()) if len(steps) else 0.0
+            ax, ay = abs(goal[0] - start[0]), abs(goal[1] - start[1])
+            length = min(ax, ay) * _SQRT2 + abs(ax - ay)  # the octile distance
             return _Found(path, length, 0, False)
     meta = np.array([1, 0, -1, 0], dtype=np.int64)
     n_moves = 8 if corner_rule is not None else len(moves.dx)
