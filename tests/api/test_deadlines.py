@@ -1,8 +1,11 @@
 """Deadlines: a plan that would run long answers TIMEOUT on time, frees its thread, blocks nobody.
 
 The pathological request is a 2000 x 2000 serpentine maze (4 million cells, the default cell
-limit) planned with ``exact_length``: the path winds 400 000 steps, far more than a few seconds
-of work. The server runs with a 3 s deadline and two planning threads. Timings are printed
+limit) whose path winds 400 000 steps, planned with ``adaptive`` (which replans along it: far
+more than the deadline), and one of 990 000 steps with ``exact_length`` (one search, about 4 s
+on our machine; if a faster machine finishes it in time the test says so instead of passing
+silently). Longer adaptive paths answer later (README, Robustness). The server
+runs with a 3 s deadline and two planning threads. Timings are printed
 (``pytest -s``) and only the issue's bound is asserted: TIMEOUT within the deadline + 0.5 s,
 counted as the service counts its deadline, from the moment the body has been sent.
 """
@@ -38,13 +41,13 @@ def serpentine(n: int) -> list[str]:
     return rows
 
 
-def pathological(n: int = 2000) -> bytes:
+def pathological(planner: str, rows: int, n: int = 2000) -> bytes:
     scenario = {
         "grid": {"walls": serpentine(n)},
         "start": [0, 0],
-        "goal": [0, 400],  # 200 corridor rows down: about 400 000 steps
+        "goal": [0, rows],  # rows / 2 corridors down: about rows * 1000 steps
         "obstacles": [{"cells": [[n // 2, n - 2]], "rate": 0.01, "through_walls": False}],
-        "planner": {"name": "exact_length"},
+        "planner": {"name": planner},
         "limits": {"max_time": 1_000_000},
     }
     return json.dumps(scenario).encode()
@@ -57,9 +60,11 @@ def server() -> Iterator[Server]:
         yield running
 
 
-@pytest.fixture(scope="module")
-def slow_body() -> bytes:
-    return pathological()
+@pytest.fixture(scope="module", params=[("adaptive", 400), ("exact_length", 990)],
+                ids=["adaptive-400k-steps", "exact_length-990k-steps"])
+def slow_body(request: pytest.FixtureRequest) -> bytes:
+    planner, rows = request.param
+    return pathological(planner, rows)
 
 
 def marked(body: bytes, sent: list[float]) -> Iterator[bytes]:
@@ -102,6 +107,9 @@ class Timed(threading.Thread):
 
 
 def assert_timeout(response: httpx.Response) -> None:
+    assert response.status_code != 200, (
+        "the pathological scenario finished within the deadline: make it harder"
+    )
     assert response.status_code == 503, response.text[:300]
     error = response.json()["error"]
     assert error["code"] == "TIMEOUT"
