@@ -259,8 +259,8 @@ def trace_path(parent: I32Array, s: int, goal: int, pwidth: int, pad: int) -> In
         p = parent[c]
         py = p // pwidth
         px = p - py * pwidth
-        sx = (px > cx) - (px < cx)
-        sy = (py > cy) - (py < cy)
+        sx = int(px > cx) - int(px < cx)
+        sy = int(py > cy) - int(py < cy)
         k = max(abs(px - cx), abs(py - cy))
         for j in range(1, k + 1):
             out[i - j, 0] = cx + j * sx - pad

@@ -152,8 +152,8 @@ def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, h
         cx = c - cy * pwidth
         py = p // pwidth
         px = p - py * pwidth
-        ddx = (cx > px) - (cx < px)
-        ddy = (cy > py) - (cy < py)
+        ddx = int(cx > px) - int(cx < px)
+        ddy = int(cy > py) - int(cy < py)
         if ddx != 0 and ddy != 0:
             sx = ddx
             sy = ddy * pwidth
@@ -217,8 +217,8 @@ def direct_corner(occ: IntArray, pwidth: int, s: int, goal: int, horizon: int,
     gy_ = goal // pwidth
     dx = (goal - gy_ * pwidth) - (s - sy_ * pwidth)
     dy = gy_ - sy_
-    ux = (dx > 0) - (dx < 0)
-    uy = (dy > 0) - (dy < 0)
+    ux = int(dx > 0) - int(dx < 0)
+    uy = int(dy > 0) - int(dy < 0)
     diag = min(abs(dx), abs(dy))
     rest = max(abs(dx), abs(dy)) - diag
     dstep = ux + uy * pwidth
