@@ -200,8 +200,21 @@ class _Run:
         if self.deadline is not None and time.monotonic() > self.deadline:
             raise PlanningTimeout("planning did not finish within the deadline")
 
+    def _as_cells(self, path: IntArray) -> list[Cell]:
+        """A path as a list of cells, converted in blocks with the deadline checked between.
+
+        A path of 10^6 cells takes about a second to turn into Python objects, and numpy's
+        ``tolist`` holds the GIL while it runs; blocks keep both the deadline and the service's
+        event loop responsive.
+        """
+        out: list[Cell] = []
+        for i in range(0, len(path), 32_768):
+            out.extend(map(tuple, path[i : i + 32_768].tolist()))
+            self._check_deadline()
+        return out
+
     def _record(self, proposal: _Proposal, executed: int) -> None:
-        plan = [] if proposal.path is None else [(x, y) for x, y in proposal.path.tolist()]
+        plan = [] if proposal.path is None else self._as_cells(proposal.path)
         # model_construct: the data is ours and already typed; validating a 10^5-cell plan would
         # hold the GIL for a good part of a second and stall the service's event loop.
         interval = Interval.model_construct(

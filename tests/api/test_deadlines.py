@@ -5,7 +5,9 @@ limit) whose path winds 400 000 steps, planned with ``adaptive`` (which replans 
 more than the deadline), and one of 990 000 steps with ``exact_length`` (one search, about 4 s
 on our machine; if a faster machine finishes it in time the test says so instead of passing
 silently). Longer adaptive paths answer later (README, Robustness). The server
-runs with a 3 s deadline and two planning threads. Timings are printed
+runs with a 1 s deadline and two planning threads, so the deadline lands while the run is
+still busy (searching, or turning a path of 10^5-10^6 cells into the result, both checked every
+few milliseconds). Timings are printed
 (``pytest -s``) and only the issue's bound is asserted: TIMEOUT within the deadline + 0.5 s,
 counted as the service counts its deadline, from the moment the body has been sent.
 """
@@ -24,7 +26,7 @@ import pytest
 
 from benchmarks.load import Server
 
-DEADLINE_S = 3.0
+DEADLINE_S = 1.0
 BOUND_S = DEADLINE_S + 0.5  # the issue's bound, measured from the first byte sent
 QUICKSTART = (Path(__file__).resolve().parents[2] / "examples" / "quickstart.json").read_bytes()
 
