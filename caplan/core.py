@@ -90,7 +90,15 @@ def warm_up(registry: Registry | None = None) -> float:
         "grid": {"walls": ["....", ".@..", "...."]},
         "start": [0, 0],
         "goal": [3, 2],
-        "obstacles": [{"cells": [[3, 0]], "rate": 0.5}],
+        # Alike obstacles, one spreading around walls and a custom one: every field kernel.
+        "obstacles": [
+            {"cells": [[3, 0]], "rate": 0.5},
+            {"cells": [[0, 2]], "rate": 0.5, "max_extent": 1},
+            {"cells": [[2, 2]], "rate": 0.25, "through_walls": False},
+            {"cells": [[2, 0]], "rate": 0.2, "neighborhood": "von_neumann"},
+            {"cells": [[1, 0]], "rate": 0.1,
+             "neighborhood": {"name": "custom", "offsets": [[1, 0], [0, 1]]}},
+        ],
     }
     for name in PLANNERS:
         plan(tiny, planner=name, registry=registry)

@@ -86,7 +86,7 @@ class _Run:
         return search_cells(
             self.known_field,
             self.world.moves,
-            self.world.heuristic_to(self.goal),
+            self.world.search_heuristic(self.goal),
             self.pos,
             self.goal,
             flowing=flowing,
@@ -106,8 +106,9 @@ class _Run:
             return self._exact(out)
         if name == "exact_length":
             out = search_labels(
-                self.known_field, self.world.moves, self.world.heuristic_to(self.goal), self.pos,
-                self.goal, t0=self.t, max_time=self.world.max_time, deadline=self.deadline,
+                self.known_field, self.world.moves, self.world.search_heuristic(self.goal),
+                self.pos, self.goal, t0=self.t, max_time=self.world.max_time,
+                deadline=self.deadline,
             )
             return self._exact(out)
         return self._adaptive()

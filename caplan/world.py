@@ -8,7 +8,7 @@ cost), each raising ``ScenarioError`` with the field it is about.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -97,6 +97,17 @@ class World:
     @property
     def width(self) -> int:
         return int(self.walls.shape[1])
+
+    def search_heuristic(self, goal: Cell) -> Any:
+        """What the searches take: a built-in computed inside the kernel, else the array.
+
+        A built-in needs no per-goal array (66 ms on a 2000 x 2000 grid); a third party's
+        estimate is evaluated once per goal by ``heuristic_to``.
+        """
+        from caplan.search import kernel_heuristic  # search imports this module
+
+        in_kernel = kernel_heuristic(self.heuristic, self.heuristic_scale)
+        return in_kernel if in_kernel is not None else self.heuristic_to(goal)
 
     def heuristic_to(self, goal: Cell) -> FloatArray:
         """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility."""
