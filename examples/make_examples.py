@@ -23,6 +23,11 @@ def open_grid(size: int) -> dict[str, Any]:
     return {"width": size, "height": size, "blocked": []}
 
 
+def added(at: int, ob: dict[str, Any]) -> dict[str, Any]:
+    """A surprise: the planner learns of ``ob`` at time ``at``."""
+    return {"at": at, "type": "add_obstacle", "obstacle": ob}
+
+
 def obstacle(oid: str, cx: int, cy: int, rate: float, r: int = 1, **extra: Any) -> dict[str, Any]:
     return {"id": oid, "cells": blob(cx, cy, r), "rate": rate, **extra}
 
@@ -55,7 +60,7 @@ SCENARIOS: dict[str, dict[str, Any]] = {
             obstacle("D", 64, 66, 0.25, max_extent=12),
         ],
         "events": [
-            {"at": 15, "type": "add_obstacle", "obstacle": obstacle("E", 85, 12, 0.3, max_extent=10)},
+            added(15, obstacle("E", 85, 12, 0.3, max_extent=10)),
         ],
     },
     "paper-fig3-six-obstacles": {
@@ -88,8 +93,8 @@ SCENARIOS: dict[str, dict[str, Any]] = {
             obstacle("D", 80, 60, 0.15, max_extent=7),
         ],
         "events": [
-            {"at": 10, "type": "add_obstacle", "obstacle": obstacle("E", 40, 76, 0.3, max_extent=8)},
-            {"at": 30, "type": "add_obstacle", "obstacle": obstacle("F", 76, 42, 0.2, max_extent=8)},
+            added(10, obstacle("E", 40, 76, 0.3, max_extent=8)),
+            added(30, obstacle("F", 76, 42, 0.2, max_extent=8)),
         ],
     },
     "quickstart": {
