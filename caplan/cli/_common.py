@@ -276,6 +276,21 @@ def emit_text(text: str, out: str | None = None) -> None:
     sys.stdout.write(text)
 
 
+# An innermost list of numbers: a cell [x, y] or a short row, kept on one line when indenting.
+_FLAT_LIST = re.compile(r"\[\s+(-?[\d.eE+-]+(?:,\s+-?[\d.eE+-]+)*)\s+\]")
+
+
+def _one_line(match: re.Match[str]) -> str:
+    return "[" + ", ".join(part.strip() for part in match.group(1).split(",")) + "]"
+
+
 def emit_json(payload: Any, out: str | None = None, *, indent: int | None = 2) -> None:
-    """Print ``payload`` as JSON; also write it to ``out`` when given."""
-    emit_text(json.dumps(payload, indent=indent) + "\n", out)
+    """Print ``payload`` as JSON; also write it to ``out`` when given.
+
+    Indented for people, but with each cell ``[x, y]`` on one line: a trajectory of a thousand
+    cells is a thousand lines, not four thousand.
+    """
+    text = json.dumps(payload, indent=indent)
+    if indent is not None:
+        text = _FLAT_LIST.sub(_one_line, text)
+    emit_text(text + "\n", out)
