@@ -14,7 +14,7 @@ from caplan.engine import IntervalCallback, run
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.grid import walls_rows
 from caplan.result import Result
-from caplan.scenario import Scenario, load_scenario
+from caplan.scenario import Scenario, check_time, load_scenario
 from caplan.world import World
 
 from .body import parse_json
@@ -84,9 +84,7 @@ def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
     for key in ("scenario", "at"):
         if key not in data:
             raise ScenarioError(f"{key} is required", field=key)
-    at = data["at"]
-    if isinstance(at, bool) or not isinstance(at, int) or at < 0:
-        raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
+    at = check_time(data["at"])
     scenario = data["scenario"]
     if not isinstance(scenario, dict):
         raise ScenarioError(

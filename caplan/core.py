@@ -14,7 +14,7 @@ from caplan.field import NEVER, occupied_at
 from caplan.limits import InputLimits
 from caplan.registry import Registry
 from caplan.result import Result
-from caplan.scenario import Scenario, load_scenario
+from caplan.scenario import Scenario, check_time, load_scenario
 from caplan.world import World, compile_world
 
 __all__ = ["PLANNERS", "plan", "predict", "prepare", "warm_up"]
@@ -73,8 +73,7 @@ def predict(
 
     It includes every obstacle of the scenario that exists by then, event obstacles too.
     """
-    if isinstance(at, bool) or not isinstance(at, int | np.integer) or at < 0:
-        raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
+    at = check_time(int(at) if isinstance(at, np.integer) else at)
     world = prepare(scenario, registry=registry, limits=limits)
     # Past every finite occupancy time the map no longer changes; keep clear of the sentinel.
     return occupied_at(world.true_field, min(int(at), int(NEVER) - 1))

@@ -41,6 +41,7 @@ __all__ = [
     "PluginSpec",
     "Robot",
     "Scenario",
+    "check_time",
     "load_scenario",
     "rate_fraction",
 ]
@@ -200,6 +201,15 @@ class Obstacle(_Model):
         if isinstance(value, int) and not isinstance(value, bool):
             return str(value)
         return value
+
+
+def check_time(at: object, field: str = "at") -> int:
+    """A time step given outside a scenario (``predict --at``, ``?at=``): an int 0..MAX_STEPS."""
+    if isinstance(at, bool) or not isinstance(at, int) or not 0 <= at <= MAX_STEPS:
+        raise ScenarioError(
+            f"{field} must be an integer time step from 0 to {MAX_STEPS}, got {at!r}", field=field
+        )
+    return at
 
 
 def rate_fraction(rate: float) -> Fraction:

@@ -257,7 +257,8 @@ def test_cli_png_gif_and_at(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
         (["-o", "x.gif", "--at", "3"], "--at draws one moment"),
         (["-o", "x.png", "--compare", "adaptive,nope"], "unknown planner 'nope'"),
         (["-o", "x.gif", "--frames", "1"], "--frames must be 2..1000"),
-        (["-o", "x.png", "--at", "-1"], "at must be an integer time >= 0"),
+        (["-o", "x.png", "--at", "-1"], "at must be an integer time step from 0"),
+        (["-o", "x.png", "--at", str(10**20)], "at must be an integer time step from 0"),
     ],
 )
 def test_cli_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str],

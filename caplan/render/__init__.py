@@ -120,7 +120,7 @@ def render_gif(
 
 
 def _check_at(at: int | None) -> None:
-    from caplan.errors import ScenarioError
+    from caplan.scenario import check_time
 
-    if at is not None and (isinstance(at, bool) or not isinstance(at, int) or at < 0):
-        raise ScenarioError(f"at must be an integer time >= 0, got {at!r}", field="at")
+    if at is not None:
+        check_time(at)
