@@ -245,3 +245,21 @@ def test_hazard_field_matches_the_raster(tmp_path: Path) -> None:
     burned = ~np.isnan(values)
     assert world.hazard_field is not None
     np.testing.assert_array_equal(world.hazard_field[burned], np.floor(values[burned] / 0.5))
+
+
+def test_predict_takes_the_same_hazard_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    """``caplan predict --hazard`` shows the fire where its arrival time says, minutes per step."""
+    scenario = REPO / "examples" / "maps" / "flatland-crossing.json"
+    arrival = read_esri_ascii(FIRE_FROM_NORTH).values
+    for t in (60, 200):
+        code = main(["predict", str(scenario), "--at", str(t), "--hazard", str(FIRE_FROM_NORTH),
+                     "--hazard-unit", "min", "--per-step", "2"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        rows = json.loads(out)["occupied"]
+        occupied = np.array([[ch == "@" for ch in row] for row in rows])
+        # Two minutes a step: burning from step floor(arrival / 2) on.
+        expected = ~np.isnan(arrival) & (np.floor(np.nan_to_num(arrival, nan=1e18) / 2) <= t)
+        assert occupied.shape == arrival.shape
+        assert (occupied == expected).all()
+        assert 0 < int(expected.sum()) < expected.size

@@ -1,10 +1,17 @@
-"""``caplan predict SCENARIO.json --at T``."""
+"""``caplan predict SCENARIO.json --at T [--map FILE] [--hazard FILE ...]``."""
 
 from __future__ import annotations
 
 import argparse
 
-from caplan.cli._common import emit_json, read_scenario_file
+from caplan.cli._common import (
+    add_hazard_arguments,
+    add_map_arguments,
+    emit_json,
+    hazard_options,
+    inline_hazards,
+    read_scenario_file,
+)
 from caplan.core import predict
 from caplan.grid import walls_rows
 
@@ -15,12 +22,16 @@ HELP = "print the occupancy map at time T ('@' occupied, '.' free)"
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="scenario JSON file")
     parser.add_argument("--at", type=int, required=True, help="the time step to predict")
-    parser.add_argument("--map", dest="map_path", help="a MovingAI .map file to use as the grid")
+    add_map_arguments(parser)
+    add_hazard_arguments(parser)
     parser.add_argument("-o", "--output", help="also write the answer to this file")
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = read_scenario_file(args.scenario, args.map_path)
+    hazards = hazard_options(args)
+    scenario = read_scenario_file(args.scenario, args.map_path,
+                                  ros_thresholds=args.ros_thresholds, unknown=args.unknown)
+    scenario = inline_hazards(scenario, hazards)
     occupied = predict(scenario, args.at)
     emit_json({"time": args.at, "occupied": walls_rows(occupied)}, args.output)
     return 0
