@@ -7,6 +7,7 @@ cost), each raising ``ScenarioError`` with the field it is about.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
 
@@ -177,7 +178,8 @@ def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
 
 
 def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: str,
-              appears_at: int | None = None) -> ObstacleModel:
+              hoods: dict[str, NeighborhoodPlugin], appears_at: int | None = None,
+              ) -> ObstacleModel:
     height, width = walls.shape
     for i, cell in enumerate(obstacle.cells):
         if not _inside(cell, width, height):
@@ -187,7 +189,12 @@ def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: st
                 code="OUTSIDE_GRID",
             )
     spec = obstacle.neighborhood
-    hood = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
+    # Obstacles mostly share a few neighbourhoods: build and check each distinct one once.
+    key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
+    hood = hoods.get(key)
+    if hood is None:
+        hood = hoods[key] = _neighborhood(registry, spec.name, spec.params,
+                                          f"{where}.neighborhood")
     assert obstacle.id is not None
     return ObstacleModel(
         id=obstacle.id,
@@ -288,8 +295,10 @@ def compile_world(
             f"max_time {max_time} is more than the limit {limits.max_time}", field="limits.max_time"
         )
 
+    hoods: dict[str, NeighborhoodPlugin] = {}
     known = [
-        _obstacle(registry, ob, walls, f"obstacles[{i}]") for i, ob in enumerate(scenario.obstacles)
+        _obstacle(registry, ob, walls, f"obstacles[{i}]", hoods)
+        for i, ob in enumerate(scenario.obstacles)
     ]
     hazards: list[IntArray] = []
     for i, hz in enumerate(scenario.hazards):
@@ -320,7 +329,8 @@ def compile_world(
                     f"got appears_at={given}",
                     field=f"{where}.obstacle.appears_at",
                 )
-            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", event.at)
+            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", hoods,
+                              event.at)
             arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
             event_obstacles.append((f"{where}.obstacle", model))
         else:
