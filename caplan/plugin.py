@@ -146,7 +146,8 @@ class ObstacleView:
         """Neighbourhood steps grown by time ``t`` (``-1`` before it appears)."""
         if t < self.appears_at:
             return -1
-        grown = math.floor(self.rate * (t - self.appears_at))
+        # floor(r * (t - a)) in integers: r = p / q (Fraction arithmetic is slow in a hot loop).
+        grown = (self.rate.numerator * (t - self.appears_at)) // self.rate.denominator
         return grown if self.max_extent is None else min(grown, self.max_extent)
 
     def radius(self, t: int) -> float:

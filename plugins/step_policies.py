@@ -10,6 +10,7 @@ occupies now), so that an obstacle that has already grown towards the robot coun
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -78,6 +79,13 @@ def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.ND
     return hit
 
 
+@functools.lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """Every (i, j) with i < j < n, as two index arrays (the same n comes at every replan)."""
+    ii, jj = np.triu_indices(n, k=1)
+    return ii, jj
+
+
 class Paper(StepPolicyPlugin):
     name = "paper"
     description = "Ts = min(Do, Vr) of Charalampous et al. (2012), with both of its reductions."
@@ -128,13 +136,15 @@ class Paper(StepPolicyPlugin):
     def _drop_swallowed(obstacles: list[ObstacleView], t: int) -> list[ObstacleView]:
         """Reduction 2: an obstacle already inside a faster one is left to that one."""
         kept: list[ObstacleView] = []
+        radius = {id(o): o.radius(t) for o in obstacles}  # once each, not once per pair
+        speed = {id(o): float(o.rate) for o in obstacles}
         for j in obstacles:
             swallowed = any(
                 i is not j
-                and i.rate > j.rate
+                and speed[id(i)] > speed[id(j)]
                 and t >= i.appears_at
                 and t >= j.appears_at
-                and math.dist(i.centroid, j.centroid) + j.radius(t) <= i.radius(t)
+                and math.dist(i.centroid, j.centroid) + radius[id(j)] <= radius[id(i)]
                 for i in obstacles
             )
             if not swallowed:
@@ -147,7 +157,7 @@ class Paper(StepPolicyPlugin):
     ) -> list[float]:
         """Reduction 1 then Do: only pairs whose joining segment crosses the robot's path."""
         n = len(obstacles)
-        ii, jj = np.triu_indices(n, k=1)
+        ii, jj = _pairs(n)
         centres = np.array([o.centroid for o in obstacles], dtype=np.float64)
         path = ctx.path if len(ctx.path) >= 2 else np.array([ctx.position, ctx.goal])
         crossing = segments_cross(centres[ii], centres[jj], compress_path(path))
