@@ -80,24 +80,23 @@ def _cpu_s(pid: int) -> float:
     return 0.0
 
 
-def cpu_tree(pid: int) -> float:
-    """CPU seconds (user + system) used so far by process ``pid`` and its live descendants."""
-    total, todo = 0.0, [pid]
+def _tree(pid: int) -> Iterator[int]:
+    """``pid`` and every live descendant of it (Linux /proc)."""
+    todo = [pid]
     while todo:
         current = todo.pop()
-        total += _cpu_s(current)
+        yield current
         todo += _children(current)
-    return total
+
+
+def cpu_tree(pid: int) -> float:
+    """CPU seconds (user + system) used so far by process ``pid`` and its live descendants."""
+    return sum((_cpu_s(p) for p in _tree(pid)), 0.0)
 
 
 def rss_tree(pid: int) -> int:
     """Resident memory (bytes) of process ``pid`` and all its descendants (Linux /proc)."""
-    total, todo = 0, [pid]
-    while todo:
-        current = todo.pop()
-        total += _rss(current)
-        todo += _children(current)
-    return total
+    return sum(_rss(p) for p in _tree(pid))
 
 
 class MemorySampler:
