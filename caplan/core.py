@@ -14,12 +14,11 @@ from caplan.field import NEVER, occupied_at
 from caplan.limits import InputLimits
 from caplan.registry import Registry
 from caplan.result import Result
-from caplan.scenario import Scenario, check_time, load_scenario
+from caplan.scenario import PLANNERS, Scenario, check_time, load_scenario
 from caplan.world import World, compile_world
 
 __all__ = ["PLANNERS", "plan", "predict", "prepare", "warm_up"]
 
-PLANNERS = ("adaptive", "exact_time", "exact_length")
 
 
 def prepare(

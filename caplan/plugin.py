@@ -24,7 +24,6 @@ absolute column and row differences, as float arrays)::
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import (
     BaseModel,
@@ -29,6 +29,7 @@ __all__ = [
     "MAX_RATE",
     "MAX_STEPS",
     "PASSABLE_CHARS",
+    "PLANNERS",
     "AddObstacleEvent",
     "Cell",
     "Event",
@@ -37,6 +38,7 @@ __all__ = [
     "Limits",
     "MoveGoalEvent",
     "Obstacle",
+    "PlannerName",
     "PlannerSpec",
     "PluginSpec",
     "Robot",
@@ -286,10 +288,15 @@ class MoveGoalEvent(_Model):
 Event = Annotated[AddObstacleEvent | MoveGoalEvent, Field(discriminator="type")]
 
 
+PlannerName = Literal["adaptive", "exact_time", "exact_length"]
+PLANNERS: tuple[str, ...] = get_args(PlannerName)
+"""The planners by name (SPEC section 5); the one list every caller checks against."""
+
+
 class PlannerSpec(_Model):
     model_config = ConfigDict(extra="allow")
 
-    name: Literal["adaptive", "exact_time", "exact_length"] = "adaptive"
+    name: PlannerName = "adaptive"
     heuristic: PluginSpec | None = Field(
         default=None, description="default: the tightest admissible built-in"
     )
