@@ -30,12 +30,18 @@ SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("--smoke", action="store_true", help="tiny cases, one run (for CI)")
-    parser.add_argument("--only", default=",".join(SECTIONS),
-                        help="comma-separated sections: " + ", ".join(SECTIONS))
+    parser.add_argument(
+        "--only",
+        default=",".join(SECTIONS),
+        help="comma-separated sections: " + ", ".join(SECTIONS),
+    )
     parser.add_argument("--repeat", type=int, default=None, help="runs per timing (default 5)")
     parser.add_argument("--out", type=Path, default=None, help="results directory")
-    parser.add_argument("--keep", action="store_true",
-                        help="put the sections not run now into latest.md from their last JSON")
+    parser.add_argument(
+        "--keep",
+        action="store_true",
+        help="put the sections not run now into latest.md from their last JSON",
+    )
     args = parser.parse_args(argv)
     chosen = [s.strip() for s in args.only.split(",") if s.strip()]
     unknown = [s for s in chosen if s not in SECTIONS]
@@ -60,9 +66,11 @@ def main(argv: list[str] | None = None) -> int:
         began = time.perf_counter()
         section = SECTIONS[name](cfg)
         section["seconds"] = time.perf_counter() - began
-        section["measured"] = {"when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                               "load_average": machine_info()["load_average"],
-                               "repeat": cfg.repeat}
+        section["measured"] = {
+            "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "load_average": machine_info()["load_average"],
+            "repeat": cfg.repeat,
+        }
         results["sections"][name] = section
         (out / f"{name}.json").write_text(json.dumps(section, indent=1) + "\n")
         print(f"[{name}: {section['seconds']:.1f} s]", file=sys.stderr, flush=True)

@@ -43,8 +43,9 @@ def make_scenario(n: int, k: int, hood: str, seed: int, scale: float) -> dict[st
         if min(math.hypot(x - 2, y - 2), math.hypot(x - n + 3, y - n + 3)) < n / 10:
             continue
         rate = round(float(rng.choice(RATES)) * scale / math.sqrt(k), 3) or 0.001
-        obstacles.append({"id": str(len(obstacles)), "cells": [[x, y]], "rate": rate,
-                          "neighborhood": hood})
+        obstacles.append(
+            {"id": str(len(obstacles)), "cells": [[x, y]], "rate": rate, "neighborhood": hood}
+        )
     return {
         "grid": {"width": n, "height": n, "blocked": []},
         "start": [2, 2],
@@ -63,8 +64,7 @@ def _reachable(n: int, k: int, hood: str) -> dict[str, Any]:
     return scenario
 
 
-def _w9(scenario: dict[str, Any], field: np.ndarray, max_time: int,
-        repeat: int) -> dict[str, Any]:
+def _w9(scenario: dict[str, Any], field: np.ndarray, max_time: int, repeat: int) -> dict[str, Any]:
     from w9_pathfinding.diagonal_movement import DiagonalMovement
     from w9_pathfinding.envs import Grid
     from w9_pathfinding.mapf import ReservationTable, SpaceTimeAStar
@@ -84,7 +84,8 @@ def _w9(scenario: dict[str, Any], field: np.ndarray, max_time: int,
 
     def search(grid: Any, rt: Any) -> Any:
         return SpaceTimeAStar(grid).find_path_with_depth_limit(
-            start, goal, search_depth=max_time, stay_at_goal=False, reservation_table=rt)
+            start, goal, search_depth=max_time, stay_at_goal=False, reservation_table=rt
+        )
 
     def once() -> tuple[float, float, Any]:
         began = time.perf_counter()
@@ -102,8 +103,13 @@ def _w9(scenario: dict[str, Any], field: np.ndarray, max_time: int,
     search_ms = statistics.median(r[1] for r in runs)
     path = runs[-1][2]
     arrival = len(path) - 1 if path else None
-    return {"end_to_end_ms": statistics.median(r[0] + r[1] for r in runs), "table_ms": table_ms,
-            "search_ms": search_ms, "arrival": arrival, "runs": len(runs)}
+    return {
+        "end_to_end_ms": statistics.median(r[0] + r[1] for r in runs),
+        "table_ms": table_ms,
+        "search_ms": search_ms,
+        "arrival": arrival,
+        "runs": len(runs),
+    }
 
 
 def run(cfg: Config) -> dict[str, Any]:
@@ -121,15 +127,29 @@ def run(cfg: Config) -> dict[str, Any]:
                 h = world.heuristic_to(world.scenario.goal)
 
                 def search(w: Any = world, h: Any = h) -> Any:
-                    return search_cells(w.known_field, w.moves, h, w.scenario.start,
-                                        w.scenario.goal, flowing=True, max_time=w.max_time)
+                    return search_cells(
+                        w.known_field,
+                        w.moves,
+                        h,
+                        w.scenario.start,
+                        w.scenario.goal,
+                        flowing=True,
+                        max_time=w.max_time,
+                    )
+
                 search_ms = median_ms(search, cfg.repeat)
                 row: dict[str, Any] = {
-                    "grid": f"{n}x{n}", "obstacles": k, "neighborhood": hood,
+                    "grid": f"{n}x{n}",
+                    "obstacles": k,
+                    "neighborhood": hood,
                     "rates": sorted({o["rate"] for o in scenario["obstacles"]}),
-                    "status": result.status, "arrival": result.arrival_time,
-                    "caplan": {"end_to_end_ms": e2e, "search_ms": search_ms,
-                               "planning_ms": result.stats.planning_ms},
+                    "status": result.status,
+                    "arrival": result.arrival_time,
+                    "caplan": {
+                        "end_to_end_ms": e2e,
+                        "search_ms": search_ms,
+                        "planning_ms": result.stats.planning_ms,
+                    },
                 }
                 try:
                     peer = _w9(scenario, world.true_field, world.max_time, cfg.repeat)
@@ -140,7 +160,9 @@ def run(cfg: Config) -> dict[str, Any]:
                     row["ratio_end_to_end"] = ratio(e2e, peer["end_to_end_ms"])
                     row["ratio_search"] = ratio(search_ms, peer["search_ms"])
                     if peer["arrival"] != result.arrival_time:
-                        problems.append(f"{n}x{n} K={k} {hood}: w9 arrives at {peer['arrival']},"
-                                        f" caplan at {result.arrival_time}")
+                        problems.append(
+                            f"{n}x{n} K={k} {hood}: w9 arrives at {peer['arrival']},"
+                            f" caplan at {result.arrival_time}"
+                        )
                 rows.append(row)
     return {"rows": rows, "problems": problems}

@@ -73,8 +73,17 @@ def _is_deadline_answer(response: Any) -> bool:
         return False
 
 
-def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
-                    examples: int, seed: int, stop_at: float, session: Any) -> None:
+def _fuzz_operation(
+    operation: Any,
+    mode: str,
+    url: str,
+    report: FuzzReport,
+    *,
+    examples: int,
+    seed: int,
+    stop_at: float,
+    session: Any,
+) -> None:
     """``examples`` cases of one operation in one generation mode, recorded in ``report``."""
     import requests
     from hypothesis import HealthCheck, Phase, given, settings
@@ -132,8 +141,14 @@ def _fuzz_operation(operation: Any, mode: str, url: str, report: FuzzReport, *,
         report.skipped.append(f"{operation.label} ({mode})")
 
 
-def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.0,
-         modes: tuple[str, ...] = ("examples", "positive", "negative")) -> FuzzReport:
+def fuzz(
+    url: str,
+    *,
+    examples: int = 100,
+    seed: int = 0,
+    budget_s: float = 600.0,
+    modes: tuple[str, ...] = ("examples", "positive", "negative"),
+) -> FuzzReport:
     """Run ``examples`` generated cases per operation and mode against ``url``; collect failures.
 
     A failing case is recorded and the run goes on, so the report counts every case tried.
@@ -156,18 +171,28 @@ def fuzz(url: str, *, examples: int = 100, seed: int = 0, budget_s: float = 600.
     for operation in operations:
         for mode in modes:
             started = time.monotonic()
-            _fuzz_operation(operation, mode, url, report, examples=examples, seed=seed,
-                            stop_at=began + budget_s, session=session)
+            _fuzz_operation(
+                operation,
+                mode,
+                url,
+                report,
+                examples=examples,
+                seed=seed,
+                stop_at=began + budget_s,
+                session=session,
+            )
             spent = report.seconds_by_operation.get(operation.label, 0.0)
             report.seconds_by_operation[operation.label] = round(
-                spent + time.monotonic() - started, 1)
+                spent + time.monotonic() - started, 1
+            )
     report.seconds = round(time.monotonic() - began, 1)
     return report
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.fuzz",
-                                     description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.fuzz", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--examples", type=int, default=2000, help="per operation and mode")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--budget", type=float, default=1800.0, help="wall-clock cap, seconds")
@@ -176,14 +201,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     if args.url:
-        report = fuzz(args.url.rstrip("/"), examples=args.examples, seed=args.seed,
-                      budget_s=args.budget)
+        report = fuzz(
+            args.url.rstrip("/"), examples=args.examples, seed=args.seed, budget_s=args.budget
+        )
     else:
         from benchmarks.load import Server
 
         with Server(workers=1, env=FUZZ_ENV) as server:
-            report = fuzz(server.url, examples=args.examples, seed=args.seed,
-                          budget_s=args.budget)
+            report = fuzz(server.url, examples=args.examples, seed=args.seed, budget_s=args.budget)
     text = json.dumps(asdict(report), indent=2)
     print(text)
     if args.json:

@@ -36,10 +36,17 @@ def obstacles(n: int, k: int, *, distinct: bool, seed: int = 5) -> list[Obstacle
     out = []
     for i in range(k):
         rate = Fraction(1000 + i, 1000) if distinct else Fraction(FEW_RATES[i % 4])
-        out.append(ObstacleModel(
-            id=str(i), seed=rng.integers(0, n, (1, 2)).astype(np.int64), rate=rate,
-            neighborhood=moore if i % 2 else von_neumann, appears_at=int(rng.integers(0, 10)),
-            max_extent=None, through_walls=True))
+        out.append(
+            ObstacleModel(
+                id=str(i),
+                seed=rng.integers(0, n, (1, 2)).astype(np.int64),
+                rate=rate,
+                neighborhood=moore if i % 2 else von_neumann,
+                appears_at=int(rng.integers(0, 10)),
+                max_extent=None,
+                through_walls=True,
+            )
+        )
     return out
 
 
@@ -49,8 +56,13 @@ def _point(n: int, k: int, distinct: bool, repeat: int) -> dict[str, Any]:
     build = median_ms(lambda: build_field(walls, obs), repeat)
     field = build_field(walls, obs)
     query = median_ms(lambda: occupied_at(field, 50), repeat)
-    return {"grid": n, "obstacles": k, "distinct_rates": distinct, "build_ms": build,
-            "query_ms": query}
+    return {
+        "grid": n,
+        "obstacles": k,
+        "distinct_rates": distinct,
+        "build_ms": build,
+        "query_ms": query,
+    }
 
 
 def run(cfg: Config) -> dict[str, Any]:
@@ -78,16 +90,32 @@ def plot(result: dict[str, Any], path: Path) -> bool:
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     for distinct, style in ((False, "o-"), (True, "s--")):
         label = "every obstacle its own rate" if distinct else "4 rates (8 groups)"
-        by_n = sorted((r["grid"], r["build_ms"]) for r in rows
-                      if r["obstacles"] == k0 and r["distinct_rates"] == distinct)
-        by_k = sorted((r["obstacles"], r["build_ms"]) for r in rows
-                      if r["grid"] == n0 and r["distinct_rates"] == distinct)
+        by_n = sorted(
+            (r["grid"], r["build_ms"])
+            for r in rows
+            if r["obstacles"] == k0 and r["distinct_rates"] == distinct
+        )
+        by_k = sorted(
+            (r["obstacles"], r["build_ms"])
+            for r in rows
+            if r["grid"] == n0 and r["distinct_rates"] == distinct
+        )
         left.plot([a for a, _ in by_n], [b for _, b in by_n], style, label=label)
         right.plot([a for a, _ in by_k], [b for _, b in by_k], style, label=label)
-    left.set(xscale="log", yscale="log", xlabel="grid side n (n x n cells)", ylabel="build ms",
-             title=f"field build, {k0} obstacles")
-    right.set(xscale="log", yscale="log", xlabel="obstacles", ylabel="build ms",
-              title=f"field build, {n0}x{n0}")
+    left.set(
+        xscale="log",
+        yscale="log",
+        xlabel="grid side n (n x n cells)",
+        ylabel="build ms",
+        title=f"field build, {k0} obstacles",
+    )
+    right.set(
+        xscale="log",
+        yscale="log",
+        xlabel="obstacles",
+        ylabel="build ms",
+        title=f"field build, {n0}x{n0}",
+    )
     for ax in (left, right):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()

@@ -74,8 +74,7 @@ def _cpu_model() -> str:
 
 
 def machine_info() -> dict[str, Any]:
-    dists = ["caplan", "numpy", "numba", "w9-pathfinding", "pyastar2d", "pathfinding",
-             "networkx"]
+    dists = ["caplan", "numpy", "numba", "w9-pathfinding", "pyastar2d", "pathfinding", "networkx"]
     return {
         "python": platform.python_version(),
         "platform": platform.platform(),
@@ -83,7 +82,10 @@ def machine_info() -> dict[str, Any]:
         "cpus": os.cpu_count(),
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "versions": {d: _version(d) for d in dists},
-        "env": {k: os.environ.get(k) for k in ("OPENBLAS_CORETYPE", "NUMBA_CACHE_DIR",
-                                                "NUMBA_NUM_THREADS") if k in os.environ},
+        "env": {
+            k: os.environ.get(k)
+            for k in ("OPENBLAS_CORETYPE", "NUMBA_CACHE_DIR", "NUMBA_NUM_THREADS")
+            if k in os.environ
+        },
         "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }

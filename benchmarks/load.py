@@ -149,8 +149,17 @@ class Server:
         self.port = self.port or free_port()
         env = {**os.environ, **self.env}
         cmd = [
-            sys.executable, "-m", "caplan", "serve", "--host", "127.0.0.1",
-            "--port", str(self.port), "--workers", str(self.workers), *self.extra_args,
+            sys.executable,
+            "-m",
+            "caplan",
+            "serve",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(self.port),
+            "--workers",
+            str(self.workers),
+            *self.extra_args,
         ]
         log: Any = subprocess.DEVNULL
         if self.log_path is not None:
@@ -268,8 +277,9 @@ async def _client(
         latencies[name].append(elapsed)
 
 
-async def _load(url: str, bodies: dict[str, bytes], clients: int, duration_s: float,
-                max_requests: int) -> tuple[dict[str, list[float]], list[str], float]:
+async def _load(
+    url: str, bodies: dict[str, bytes], clients: int, duration_s: float, max_requests: int
+) -> tuple[dict[str, list[float]], list[str], float]:
     limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
     timeout = httpx.Timeout(60.0)
     latencies: dict[str, list[float]] = {name: [] for name in bodies}
@@ -289,9 +299,16 @@ async def _load(url: str, bodies: dict[str, bytes], clients: int, duration_s: fl
     return latencies, errors, elapsed
 
 
-def run_load(url: str, *, clients: int = 32, duration_s: float = 60.0,
-             max_requests: int = 1_000_000, scenarios: str = "paper-*.json",
-             server_pid: int | None = None, workers: int | None = None) -> LoadReport:
+def run_load(
+    url: str,
+    *,
+    clients: int = 32,
+    duration_s: float = 60.0,
+    max_requests: int = 1_000_000,
+    scenarios: str = "paper-*.json",
+    server_pid: int | None = None,
+    workers: int | None = None,
+) -> LoadReport:
     """Drive ``url`` with ``clients`` concurrent clients; stop after ``duration_s`` or the cap."""
     bodies = paper_scenarios(scenarios)
     cpu_before = os.times()
@@ -344,8 +361,9 @@ def _target(args: argparse.Namespace) -> Iterator[tuple[str, int | None]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.load",
-                                     description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.load", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--clients", type=int, default=32)
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of load")
     parser.add_argument("--workers", type=int, default=2, help="caplan serve --workers")
@@ -355,17 +373,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--url", help="use a running server instead of starting one (loopback)")
     parser.add_argument("--json", type=Path, help="also write the report here")
     parser.add_argument("--server-log", type=Path, help="write the server's output here")
-    parser.add_argument("--ci", action="store_true",
-                        help="short run (10 s, 8 clients); exit 1 when any request failed")
+    parser.add_argument(
+        "--ci",
+        action="store_true",
+        help="short run (10 s, 8 clients); exit 1 when any request failed",
+    )
     args = parser.parse_args(argv)
     if args.ci:
         args.duration, args.clients = min(args.duration, 10.0), min(args.clients, 8)
-    if args.url and not args.url.startswith(("http://127.0.0.1", "http://localhost", "http://[::1]")):
+    if args.url and not args.url.startswith(
+        ("http://127.0.0.1", "http://localhost", "http://[::1]")
+    ):
         parser.error("--url must be a loopback address")
     with _target(args) as (url, pid):
-        report = run_load(url, clients=args.clients, duration_s=args.duration,
-                          max_requests=args.max_requests, scenarios=args.scenarios,
-                          server_pid=pid, workers=None if args.url else args.workers)
+        report = run_load(
+            url,
+            clients=args.clients,
+            duration_s=args.duration,
+            max_requests=args.max_requests,
+            scenarios=args.scenarios,
+            server_pid=pid,
+            workers=None if args.url else args.workers,
+        )
     text = json.dumps(asdict(report), indent=2)
     print(text)
     if args.json:

@@ -31,23 +31,26 @@ def run(cfg: Config) -> dict[str, Any]:
             result = plan(scenario, planner=planner)
             samples: list[float] = []
 
-            def once(s: dict[str, Any] = scenario, p: str = planner,
-                     into: list[float] = samples) -> None:
+            def once(
+                s: dict[str, Any] = scenario, p: str = planner, into: list[float] = samples
+            ) -> None:
                 into.append(plan(s, planner=p).stats.planning_ms)
 
             wall = median_ms(once, cfg.repeat)
             samples = sorted(samples[1:])  # the first is the warm-up
-            rows.append({
-                "scenario": path.stem,
-                "grid": _size(scenario["grid"]),
-                "planner": planner,
-                "status": result.status,
-                "arrival": result.arrival_time,
-                "path_length": round(result.path_length, 3),
-                "replans": result.stats.replans,
-                "expanded": result.stats.expanded,
-                "planning_ms": samples[len(samples) // 2],
-                "wall_ms": wall,
-                "collision_free": result.verified.collision_free,
-            })
+            rows.append(
+                {
+                    "scenario": path.stem,
+                    "grid": _size(scenario["grid"]),
+                    "planner": planner,
+                    "status": result.status,
+                    "arrival": result.arrival_time,
+                    "path_length": round(result.path_length, 3),
+                    "replans": result.stats.replans,
+                    "expanded": result.stats.expanded,
+                    "planning_ms": samples[len(samples) // 2],
+                    "wall_ms": wall,
+                    "collision_free": result.verified.collision_free,
+                }
+            )
     return {"rows": rows, "problems": []}

@@ -42,8 +42,9 @@ def _static(res: dict[str, Any]) -> list[str]:
             f"| {_x(ratio.get('w9_astar'))} | {_ms(ms.get('pyastar2d'))} "
             f"| {_x(ratio.get('pyastar2d'))} | {_ms(ms.get('python_pathfinding'))} "
             f"| {_ms(ms.get('networkx'))} "
-            f"| {length['caplan']:.1f} / {lp:.1f} |" if lp is not None else
-            f"| {r['map']} | {r['size']} | {r['queries']} | {_ms(ms['caplan'])} "
+            f"| {length['caplan']:.1f} / {lp:.1f} |"
+            if lp is not None
+            else f"| {r['map']} | {r['size']} | {r['queries']} | {_ms(ms['caplan'])} "
             f"| {_ms(ms.get('caplan_astar'))} | {_ms(ms.get('w9_astar'))} "
             f"| {_x(ratio.get('w9_astar'))} | - | - | - | - | - |"
         )
@@ -104,8 +105,10 @@ def _growth(res: dict[str, Any]) -> list[str]:
     ]
     for r in res["rows"]:
         rates = "one per obstacle" if r["distinct_rates"] else "4"
-        out.append(f"| {r['grid']}² | {r['obstacles']} | {rates} | {_ms(r['build_ms'])} "
-                   f"| {_ms(r['query_ms'])} |")
+        out.append(
+            f"| {r['grid']}² | {r['obstacles']} | {rates} | {_ms(r['build_ms'])} "
+            f"| {_ms(r['query_ms'])} |"
+        )
     return out
 
 
@@ -128,9 +131,12 @@ def markdown(results: dict[str, Any]) -> str:
             body = make(section)
             when = section.get("measured")
             if when:  # which run these numbers are from (sections may come from separate runs)
-                body[1:1] = ["", f"_Measured {when['when']}, load average "
-                             f"{[round(x, 1) for x in when['load_average'] or []]}, "
-                             f"{when['repeat']} runs._"]
+                body[1:1] = [
+                    "",
+                    f"_Measured {when['when']}, load average "
+                    f"{[round(x, 1) for x in when['load_average'] or []]}, "
+                    f"{when['repeat']} runs._",
+                ]
             lines += [*body, ""]
     problems = [p for s in results["sections"].values() for p in s.get("problems", [])]
     lines += ["## Answer checks", ""]

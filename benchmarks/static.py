@@ -56,8 +56,9 @@ def _maps(cfg: Config) -> list[tuple[str, np.ndarray, list[Query]]]:
         walls = np.array([[ch in "@OTW" for ch in row] for row in rows], dtype=np.bool_)
         problems = read_movingai_scen(scen)
         top = max(p.bucket for p in problems)
-        queries: list[Query] = [(p.start, p.goal, p.optimal_length) for p in problems
-                                if p.bucket == top]
+        queries: list[Query] = [
+            (p.start, p.goal, p.optimal_length) for p in problems if p.bucket == top
+        ]
         out.append((name, walls, queries[: (1 if cfg.smoke else MAX_QUERIES)]))
     return out
 
@@ -92,6 +93,7 @@ def _caplan(method: str) -> Finder:
     def prepare(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
         m = StaticMap(walls)
         return lambda s, g: m.path(s, g, method=method).cells  # type: ignore[arg-type]
+
     return prepare
 
 
@@ -100,9 +102,11 @@ def _w9(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
     from w9_pathfinding.envs import Grid
     from w9_pathfinding.pf import AStar
 
-    grid = Grid(weights=np.where(walls, -1, 1).tolist(),
-                diagonal_movement=DiagonalMovement.only_when_no_obstacle,
-                diagonal_movement_cost_multiplier=SQRT2)
+    grid = Grid(
+        weights=np.where(walls, -1, 1).tolist(),
+        diagonal_movement=DiagonalMovement.only_when_no_obstacle,
+        diagonal_movement_cost_multiplier=SQRT2,
+    )
     finder = AStar(grid)
     return lambda s, g: finder.find_path(s, g)
 
@@ -115,6 +119,7 @@ def _pyastar2d(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
     def query(s: Cell, g: Cell) -> Any:
         path = pyastar2d.astar_path(weights, (s[1], s[0]), (g[1], g[0]), allow_diagonal=True)
         return None if path is None else path[:, ::-1]
+
     return query
 
 
@@ -130,6 +135,7 @@ def _python_pathfinding(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
         grid.cleanup()
         path, _ = finder.find_path(grid.node(*s), grid.node(*g), grid)
         return [(n.x, n.y) for n in path] or None
+
     return query
 
 
@@ -153,10 +159,12 @@ def _networkx(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
         def h(a: Cell, b: Cell) -> float:
             ax, ay = abs(a[0] - b[0]), abs(a[1] - b[1])
             return max(ax, ay) + (SQRT2 - 1) * min(ax, ay)
+
         try:
             return nx.astar_path(graph, s, g, heuristic=h, weight="weight")
         except nx.NetworkXNoPath:
             return None
+
     return query
 
 
@@ -175,8 +183,14 @@ def run(cfg: Config) -> dict[str, Any]:
     for name, walls, queries in _maps(cfg) + _synthetic(cfg):
         if not queries:
             continue
-        row: dict[str, Any] = {"map": name, "size": f"{walls.shape[1]}x{walls.shape[0]}",
-                               "queries": len(queries), "ms": {}, "length": {}, "ratio": {}}
+        row: dict[str, Any] = {
+            "map": name,
+            "size": f"{walls.shape[1]}x{walls.shape[0]}",
+            "queries": len(queries),
+            "ms": {},
+            "length": {},
+            "ratio": {},
+        }
         ours = _caplan("jps")(walls)
         lengths = []
         for s, g, opt in queries:
@@ -187,11 +201,13 @@ def run(cfg: Config) -> dict[str, Any]:
                 problems.append(f"{name} {s}->{g}: caplan {length:.6f} != MovingAI {opt:.6f}")
         row["length"]["caplan"] = float(sum(lengths))
 
-        def batch(query: Callable[[Cell, Cell], Any],
-                  todo: list[Query] = queries) -> Callable[[], None]:
+        def batch(
+            query: Callable[[Cell, Cell], Any], todo: list[Query] = queries
+        ) -> Callable[[], None]:
             def go() -> None:
                 for s, g, _ in todo:
                     query(s, g)
+
             return go
 
         row["ms"]["caplan"] = median_ms(batch(ours), cfg.repeat)

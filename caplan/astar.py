@@ -46,8 +46,9 @@ _DIAGONAL_EXTRA = math.sqrt(2.0) - 2.0
 
 
 @njit
-def heuristic_at(hkind: int, hscale: float, harr: FloatArray, width: int, x: int, y: int,
-                 gx: int, gy: int) -> float:
+def heuristic_at(
+    hkind: int, hscale: float, harr: FloatArray, width: int, x: int, y: int, gx: int, gy: int
+) -> float:
     """The estimate at unpadded (x, y); the same arithmetic as the built-in plugins."""
     if hkind == 0:
         return float(harr[y * width + x])
@@ -67,8 +68,9 @@ def heuristic_at(hkind: int, hscale: float, harr: FloatArray, width: int, x: int
 
 
 @njit
-def heap_push(k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray, a: float,
-              b: float, item: int) -> None:
+def heap_push(
+    k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray, a: float, b: float, item: int
+) -> None:
     """Push onto the binary heap in (k1, k2, items), ordered by (k1, k2); meta[0] is its size."""
     i = meta[0]
     meta[0] = i + 1
@@ -100,8 +102,9 @@ def heap_pop(k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray) ->
             if child >= n:
                 break
             right = child + 1
-            if right < n and (k1[right] < k1[child]
-                              or (k1[right] == k1[child] and k2[right] < k2[child])):
+            if right < n and (
+                k1[right] < k1[child] or (k1[right] == k1[child] and k2[right] < k2[child])
+            ):
                 child = right
             if k1[child] < a or (k1[child] == a and k2[child] < b):
                 k1[i] = k1[child]
@@ -117,13 +120,40 @@ def heap_pop(k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray) ->
 
 
 @njit
-def astar_cells(occ: IntArray, pwidth: int, pad: int, width: int, steps_k: IntArray,
-                dx: IntArray, dy: IntArray, cost: FloatArray, side_a: IntArray,
-                side_b: IntArray, check: BoolArray, hkind: int, hscale: float,
-                harr: FloatArray, gx: int, gy: int, flowing: bool, horizon: int, t0: int,
-                max_time: int, goal: int, gen: int, seen: I32Array, done: I32Array,
-                g: FloatArray, steps: IntArray, parent: I32Array, k1: FloatArray,
-                k2: FloatArray, items: IntArray, meta: IntArray, budget: int) -> int:
+def astar_cells(
+    occ: IntArray,
+    pwidth: int,
+    pad: int,
+    width: int,
+    steps_k: IntArray,
+    dx: IntArray,
+    dy: IntArray,
+    cost: FloatArray,
+    side_a: IntArray,
+    side_b: IntArray,
+    check: BoolArray,
+    hkind: int,
+    hscale: float,
+    harr: FloatArray,
+    gx: int,
+    gy: int,
+    flowing: bool,
+    horizon: int,
+    t0: int,
+    max_time: int,
+    goal: int,
+    gen: int,
+    seen: I32Array,
+    done: I32Array,
+    g: FloatArray,
+    steps: IntArray,
+    parent: I32Array,
+    k1: FloatArray,
+    k2: FloatArray,
+    items: IntArray,
+    meta: IntArray,
+    budget: int,
+) -> int:
     """A* over cells; returns 0 paused (budget spent), 1 found, 2 exhausted.
 
     A cell q entered at time t is blocked when ``occ[q] <= limit``: the fixed ``horizon``, or
@@ -179,13 +209,38 @@ def astar_cells(occ: IntArray, pwidth: int, pad: int, width: int, steps_k: IntAr
 
 
 @njit
-def label_search(occ: IntArray, pwidth: int, pad: int, width: int, steps_k: IntArray,
-                 dx: IntArray, dy: IntArray, cost: FloatArray, side_a: IntArray,
-                 side_b: IntArray, check: BoolArray, hkind: int, hscale: float,
-                 harr: FloatArray, gx: int, gy: int, max_time: int, goal: int, gen: int,
-                 seen: I32Array, best_time: IntArray, lab_cell: IntArray, lab_time: IntArray,
-                 lab_len: FloatArray, lab_parent: IntArray, k1: FloatArray, k2: FloatArray,
-                 items: IntArray, meta: IntArray, budget: int) -> int:
+def label_search(
+    occ: IntArray,
+    pwidth: int,
+    pad: int,
+    width: int,
+    steps_k: IntArray,
+    dx: IntArray,
+    dy: IntArray,
+    cost: FloatArray,
+    side_a: IntArray,
+    side_b: IntArray,
+    check: BoolArray,
+    hkind: int,
+    hscale: float,
+    harr: FloatArray,
+    gx: int,
+    gy: int,
+    max_time: int,
+    goal: int,
+    gen: int,
+    seen: I32Array,
+    best_time: IntArray,
+    lab_cell: IntArray,
+    lab_time: IntArray,
+    lab_len: FloatArray,
+    lab_parent: IntArray,
+    k1: FloatArray,
+    k2: FloatArray,
+    items: IntArray,
+    meta: IntArray,
+    budget: int,
+) -> int:
     """Least length through time over (cell, time, length) labels; 0 paused, 1 found, 2 none.
 
     A label is settled at a cell only if it arrives earlier than every label settled there

@@ -20,7 +20,6 @@ from caplan.world import World, compile_world
 __all__ = ["PLANNERS", "plan", "predict", "prepare", "warm_up"]
 
 
-
 def prepare(
     scenario: Scenario | dict[str, Any],
     *,
@@ -94,8 +93,11 @@ def warm_up(registry: Registry | None = None) -> float:
             {"cells": [[0, 2]], "rate": 0.5, "max_extent": 1},
             {"cells": [[2, 2]], "rate": 0.25, "through_walls": False},
             {"cells": [[2, 0]], "rate": 0.2, "neighborhood": "von_neumann"},
-            {"cells": [[1, 0]], "rate": 0.1,
-             "neighborhood": {"name": "custom", "offsets": [[1, 0], [0, 1]]}},
+            {
+                "cells": [[1, 0]],
+                "rate": 0.1,
+                "neighborhood": {"name": "custom", "offsets": [[1, 0], [0, 1]]},
+            },
         ],
     }
     for name in PLANNERS:

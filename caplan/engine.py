@@ -106,8 +106,13 @@ class _Run:
             return self._exact(out)
         if name == "exact_length":
             out = search_labels(
-                self.known_field, self.world.moves, self.world.search_heuristic(self.goal),
-                self.pos, self.goal, t0=self.t, max_time=self.world.max_time,
+                self.known_field,
+                self.world.moves,
+                self.world.search_heuristic(self.goal),
+                self.pos,
+                self.goal,
+                t0=self.t,
+                max_time=self.world.max_time,
                 deadline=self.deadline,
             )
             return self._exact(out)
@@ -115,8 +120,9 @@ class _Run:
 
     def _exact(self, out: SearchOutcome) -> _Proposal:
         step = 0 if out.path is None else len(out.path) - 1
-        return _Proposal(out.path, step, self.t + step, self._known_ids(), out.expanded,
-                         out.time_cut)
+        return _Proposal(
+            out.path, step, self.t + step, self._known_ids(), out.expanded, out.time_cut
+        )
 
     def _adaptive(self) -> _Proposal:
         expanded = 0
@@ -182,8 +188,11 @@ class _Run:
                     message = f"no safe path from {list(self.pos)} at t={self.t}"
                 self._record(proposal, 0)
                 break
-            executed = min(proposal.step, len(proposal.path) - 1,
-                           int(min(self.next_event_time() - self.t, 2**62)))
+            executed = min(
+                proposal.step,
+                len(proposal.path) - 1,
+                int(min(self.next_event_time() - self.t, 2**62)),
+            )
             self._record(proposal, executed)
             self._check_deadline()
             self.remaining_plan = proposal.path[executed:]
@@ -261,8 +270,9 @@ class _Run:
             path_length=length,
             trajectory=self.trajectory,
             intervals=self.intervals,
-            verified=verify(self.trajectory, self.world.true_field,
-                            self.world.scenario.robot.corner_cutting),
+            verified=verify(
+                self.trajectory, self.world.true_field, self.world.scenario.robot.corner_cutting
+            ),
             stats=Stats(
                 planning_ms=self.planning_s * 1000.0,
                 expanded=self.expanded,

@@ -41,10 +41,19 @@ DEFAULT_NODATA = -9999.0
 
 FloatArray = npt.NDArray[np.float64]
 
-_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize",
-         "nodata_value")
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$",
-                     re.IGNORECASE)
+_KEYS = (
+    "ncols",
+    "nrows",
+    "xllcorner",
+    "xllcenter",
+    "yllcorner",
+    "yllcenter",
+    "cellsize",
+    "nodata_value",
+)
+_NUMBER = re.compile(
+    r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$", re.IGNORECASE
+)
 
 
 @dataclass(frozen=True)
@@ -83,8 +92,11 @@ def parse_esri_ascii(text: str, source: str = "<text>") -> Raster:
     while i < len(tokens) and not _NUMBER.match(tokens[i]):
         key = tokens[i].lower()
         if key not in _KEYS:
-            raise _err(source, f"unknown header keyword {tokens[i]!r}; expected one of "
-                       "NCOLS NROWS XLLCORNER|XLLCENTER YLLCORNER|YLLCENTER CELLSIZE NODATA_VALUE")
+            raise _err(
+                source,
+                f"unknown header keyword {tokens[i]!r}; expected one of "
+                "NCOLS NROWS XLLCORNER|XLLCENTER YLLCORNER|YLLCENTER CELLSIZE NODATA_VALUE",
+            )
         if key in header:
             raise _err(source, f"header keyword {tokens[i]!r} appears twice")
         if i + 1 >= len(tokens):
@@ -106,8 +118,9 @@ def parse_esri_ascii(text: str, source: str = "<text>") -> Raster:
             raise _err(source, f"the header has no {key.upper()}")
     ncols, nrows = number("ncols"), number("nrows")
     if not (ncols.is_integer() and nrows.is_integer() and ncols >= 1 and nrows >= 1):
-        raise _err(source, f"NCOLS and NROWS must be whole numbers >= 1, got {ncols:g} and "
-                   f"{nrows:g}")
+        raise _err(
+            source, f"NCOLS and NROWS must be whole numbers >= 1, got {ncols:g} and {nrows:g}"
+        )
     cols, rows = int(ncols), int(nrows)
     cellsize = number("cellsize")
     if cellsize <= 0:
@@ -127,21 +140,25 @@ def parse_esri_ascii(text: str, source: str = "<text>") -> Raster:
 
     body = tokens[i:]
     if len(body) != rows * cols:
-        raise _err(source, f"the header says {cols} x {rows} = {rows * cols} values but the "
-                   f"file has {len(body)}")
+        raise _err(
+            source,
+            f"the header says {cols} x {rows} = {rows * cols} values but the file has {len(body)}",
+        )
     try:
         values = np.array(body, dtype=np.float64)
     except ValueError:
         bad = next(k for k, tok in enumerate(body) if not _NUMBER.match(tok))
-        raise _err(source, f"value {body[bad]!r} (row {bad // cols}, column {bad % cols}) is not "
-                   "a number") from None
+        raise _err(
+            source, f"value {body[bad]!r} (row {bad // cols}, column {bad % cols}) is not a number"
+        ) from None
     values = values.reshape(rows, cols)
     values[values == nodata] = np.nan
     if np.isinf(values).any():
         r, c = (int(v[0]) for v in np.nonzero(np.isinf(values)))
         raise _err(source, f"value at row {r}, column {c} is infinite; use NODATA_VALUE for never")
-    return Raster(values=values, xll=origin[0], yll=origin[1], cellsize=cellsize, nodata=nodata,
-                  source=source)
+    return Raster(
+        values=values, xll=origin[0], yll=origin[1], cellsize=cellsize, nodata=nodata, source=source
+    )
 
 
 def read_esri_ascii(path: str | Path) -> Raster:
@@ -150,11 +167,15 @@ def read_esri_ascii(path: str | Path) -> Raster:
     try:
         text = path.read_text(encoding="ascii", errors="strict")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path} is not an ESRI ASCII grid: byte {exc.start} is not ASCII "
-                            "text (a GeoTIFF needs the .tif suffix)", field="hazard") from None
+        raise ScenarioError(
+            f"{path} is not an ESRI ASCII grid: byte {exc.start} is not ASCII "
+            "text (a GeoTIFF needs the .tif suffix)",
+            field="hazard",
+        ) from None
     except OSError as exc:
-        raise ScenarioError(f"cannot read raster {path}: {exc.strerror or exc}",
-                            field="hazard") from None
+        raise ScenarioError(
+            f"cannot read raster {path}: {exc.strerror or exc}", field="hazard"
+        ) from None
     return parse_esri_ascii(text, str(path))
 
 
@@ -184,7 +205,7 @@ def format_esri_ascii(raster: Raster, *, per_line: int | None = None) -> str:
     for row in values.tolist():
         cells = [nodata if math.isnan(v) else _num(v) for v in row]
         step = per_line or len(cells)
-        lines.extend(" ".join(cells[k:k + step]) for k in range(0, len(cells), step))
+        lines.extend(" ".join(cells[k : k + step]) for k in range(0, len(cells), step))
     return "\n".join(lines) + "\n"
 
 

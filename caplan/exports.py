@@ -77,8 +77,12 @@ class Georef:
         if grid.resolution is None:
             return cls(height=height, georeferenced=False, frame_id=frame_id)
         ox, oy, *rest = grid.origin or (0.0, 0.0)
-        return cls(height=height, resolution=grid.resolution,
-                   origin=(ox, oy, rest[0] if rest else 0.0), frame_id=frame_id)
+        return cls(
+            height=height,
+            resolution=grid.resolution,
+            origin=(ox, oy, rest[0] if rest else 0.0),
+            frame_id=frame_id,
+        )
 
     def world(self, x: int, y: int) -> tuple[float, float]:
         """The world position of the centre of cell ``[x, y]``."""
@@ -129,8 +133,13 @@ def _iso(start: datetime, seconds: float) -> str:
     return moment.isoformat().replace("+00:00", "Z")
 
 
-def _geojson(data: Mapping[str, Any], traj: Sequence[tuple[int, int]], georef: Georef | None,
-             step_seconds: float, start_time: datetime | None) -> str:
+def _geojson(
+    data: Mapping[str, Any],
+    traj: Sequence[tuple[int, int]],
+    georef: Georef | None,
+    step_seconds: float,
+    start_time: datetime | None,
+) -> str:
     world = georef is not None and georef.georeferenced
     coords: list[list[float]] = []
     for x, y in traj:
@@ -191,8 +200,12 @@ def _headings(traj: Sequence[tuple[int, int]], yaw0: float) -> list[float]:
     return yaws
 
 
-def _ros_path(traj: Sequence[tuple[int, int]], georef: Georef | None, step_seconds: float,
-              start_time: datetime | None) -> str:
+def _ros_path(
+    traj: Sequence[tuple[int, int]],
+    georef: Georef | None,
+    step_seconds: float,
+    start_time: datetime | None,
+) -> str:
     if georef is None:
         raise ScenarioError(
             "the ros-path format needs the grid's frame (georef=Georef.from_grid(grid)): "
@@ -202,14 +215,23 @@ def _ros_path(traj: Sequence[tuple[int, int]], georef: Georef | None, step_secon
     poses = []
     for t, ((x, y), yaw) in enumerate(zip(traj, _headings(traj, georef.origin[2]), strict=True)):
         wx, wy = georef.world(x, y)
-        poses.append({
-            "header": {"stamp": _stamp(t * step_seconds, start_time), "frame_id": georef.frame_id},
-            "pose": {
-                "position": {"x": wx, "y": wy, "z": 0.0},
-                "orientation": {"x": 0.0, "y": 0.0, "z": _clean(math.sin(yaw / 2)),
-                                "w": _clean(math.cos(yaw / 2))},
-            },
-        })
+        poses.append(
+            {
+                "header": {
+                    "stamp": _stamp(t * step_seconds, start_time),
+                    "frame_id": georef.frame_id,
+                },
+                "pose": {
+                    "position": {"x": wx, "y": wy, "z": 0.0},
+                    "orientation": {
+                        "x": 0.0,
+                        "y": 0.0,
+                        "z": _clean(math.sin(yaw / 2)),
+                        "w": _clean(math.cos(yaw / 2)),
+                    },
+                },
+            }
+        )
     path = {
         "header": {"stamp": _stamp(0.0, start_time), "frame_id": georef.frame_id},
         "poses": poses,
@@ -235,8 +257,9 @@ def export_result(
             f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}", field="format"
         )
     if not (math.isfinite(step_seconds) and step_seconds > 0):
-        raise ScenarioError(f"step_seconds must be a finite number > 0, got {step_seconds}",
-                            field="step_seconds")
+        raise ScenarioError(
+            f"step_seconds must be a finite number > 0, got {step_seconds}", field="step_seconds"
+        )
     if start_time is not None and start_time.tzinfo is None:
         start_time = start_time.replace(tzinfo=UTC)
     data = _as_dict(result)

@@ -110,8 +110,14 @@ def bfs_steps(
     value = padded_values(passable, (height, width), pad, -1)
     ys, xs = np.nonzero(sources)
     src = np.ascontiguousarray((ys + pad) * pwidth + (xs + pad), dtype=np.int64)
-    spread_keys(value, _flat_steps(offsets, pwidth), src, np.zeros(src.size, dtype=np.int64),
-                1, -1 if limit is None else limit)
+    spread_keys(
+        value,
+        _flat_steps(offsets, pwidth),
+        src,
+        np.zeros(src.size, dtype=np.int64),
+        1,
+        -1 if limit is None else limit,
+    )
     out = value.reshape(height + 2 * pad, pwidth)[pad : pad + height, pad : pad + width]
     return np.where(out < 0, NEVER, out)
 
@@ -189,8 +195,12 @@ def _sweep_buffer(scratch: dict[int, IntArray] | None, size: int) -> IntArray:
     return buf
 
 
-def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray,
-                  scratch: dict[int, IntArray] | None = None) -> bool:
+def _spread_group(
+    walls: BoolGrid,
+    group: list[ObstacleModel],
+    field: IntArray,
+    scratch: dict[int, IntArray] | None = None,
+) -> bool:
     """field = min(field, T of the group) in one compiled spread; False if it does not apply."""
     first = group[0]
     offsets = np.asarray(first.offsets, dtype=np.int64).reshape(-1, 2)
@@ -216,16 +226,20 @@ def _spread_group(walls: BoolGrid, group: list[ObstacleModel], field: IntArray,
         order = np.argsort(keys, kind="stable")
         value = padded_values(None if first.through_walls else ~walls, (height, width), pad, -1)
         limit = -1 if first.max_extent is None else first.max_extent
-        spread_keys(value, _flat_steps(offsets, pwidth),
-                    np.ascontiguousarray(src[order], dtype=np.int64),
-                    np.ascontiguousarray(keys[order]), edge, limit)
+        spread_keys(
+            value,
+            _flat_steps(offsets, pwidth),
+            np.ascontiguousarray(src[order], dtype=np.int64),
+            np.ascontiguousarray(keys[order]),
+            edge,
+            limit,
+        )
     # With an extent all keys are equal (see _group_key): d <= m is value <= key + m * q.
     # Without one, no value exceeds the overflow bound checked above: a tight vmax lets the
     # kernel divide in floating point (exact below 2**52) instead of integer division.
     bound = latest * p + (height * width + 1) * q
     vmax = bound if first.max_extent is None else int(keys[0]) + first.max_extent * q
-    spread_min_into(value, pad, pwidth, height, width, int(p), int(vmax),
-                    field.reshape(-1))
+    spread_min_into(value, pad, pwidth, height, width, int(p), int(vmax), field.reshape(-1))
     return True
 
 
@@ -261,9 +275,22 @@ def _add_rings(height: int, width: int, singles: list[ObstacleModel], field: Int
     swept = []
     for i in order:
         o = singles[i]
-        done = ring_spread(rings, owner, height, width, int(o.seed[0, 0]), int(o.seed[0, 1]),
-                           o.appears_at, o.rate.numerator, o.rate.denominator, moore[i], i,
-                           ahead_of_moore if moore[i] else ahead_of_vn, rank[o.rate], budget)
+        done = ring_spread(
+            rings,
+            owner,
+            height,
+            width,
+            int(o.seed[0, 0]),
+            int(o.seed[0, 1]),
+            o.appears_at,
+            o.rate.numerator,
+            o.rate.denominator,
+            moore[i],
+            i,
+            ahead_of_moore if moore[i] else ahead_of_vn,
+            rank[o.rate],
+            budget,
+        )
         if done < 0:
             swept.append(o)  # it matters far and wide: one sweep of the grid is cheaper
     np.minimum(field, rings.reshape(height, width), out=field)
@@ -305,8 +332,10 @@ def _exact_floor(values: FloatArray, per_step: float) -> IntArray:
     """floor(value / per_step) with both read as the decimals they print as."""
     approx = np.floor(values / per_step)
     out = approx.astype(np.int64)
-    if float(per_step).is_integer() and np.all(np.floor(values) == values) and (
-        np.abs(values).max(initial=0.0) < 2**52
+    if (
+        float(per_step).is_integer()
+        and np.all(np.floor(values) == values)
+        and (np.abs(values).max(initial=0.0) < 2**52)
     ):
         return np.floor_divide(values.astype(np.int64), int(per_step))
     quotient = values / per_step

@@ -37,8 +37,9 @@ def read_geotiff(path: str | Path, band: int = 1) -> Raster:
     try:
         with rasterio.open(path) as ds:
             if not 1 <= band <= ds.count:
-                raise ScenarioError(f"{path}: band {band} asked for, the file has {ds.count}",
-                                    field="hazard")
+                raise ScenarioError(
+                    f"{path}: band {band} asked for, the file has {ds.count}", field="hazard"
+                )
             values = np.asarray(ds.read(band, masked=True).filled(np.nan), dtype=np.float64)
             a, b, c, d, e, f = (float(v) for v in tuple(ds.transform)[:6])
             nodata = ds.nodata
@@ -47,11 +48,16 @@ def read_geotiff(path: str | Path, band: int = 1) -> Raster:
     except Exception as exc:  # rasterio's own error types live in a module we do not import
         raise ScenarioError(f"cannot read GeoTIFF {path}: {exc}", field="hazard") from None
     if b != 0.0 or d != 0.0:
-        raise ScenarioError(f"{path}: the raster is rotated or sheared (transform b={b}, d={d}); "
-                            "caplan does not resample", field="hazard")
+        raise ScenarioError(
+            f"{path}: the raster is rotated or sheared (transform b={b}, d={d}); "
+            "caplan does not resample",
+            field="hazard",
+        )
     if not math.isclose(abs(a), abs(e), rel_tol=1e-9) or a <= 0:
-        raise ScenarioError(f"{path}: cells must be square and west-to-east "
-                            f"(pixel width {a}, height {e})", field="hazard")
+        raise ScenarioError(
+            f"{path}: cells must be square and west-to-east (pixel width {a}, height {e})",
+            field="hazard",
+        )
     rows = values.shape[0]
     if e > 0:  # south-up: flip so that row 0 is the north row, as everywhere in caplan
         values = values[::-1].copy()
@@ -59,10 +65,18 @@ def read_geotiff(path: str | Path, band: int = 1) -> Raster:
     else:
         yll = f + e * rows
     if np.isinf(values).any():
-        raise ScenarioError(f"{path}: the raster holds infinite values; mark never-reached cells "
-                            "as nodata", field="hazard")
-    return Raster(values=values, xll=c, yll=yll, cellsize=abs(a),
-                  nodata=DEFAULT_NODATA if nodata is None else float(nodata), source=str(path))
+        raise ScenarioError(
+            f"{path}: the raster holds infinite values; mark never-reached cells as nodata",
+            field="hazard",
+        )
+    return Raster(
+        values=values,
+        xll=c,
+        yll=yll,
+        cellsize=abs(a),
+        nodata=DEFAULT_NODATA if nodata is None else float(nodata),
+        source=str(path),
+    )
 
 
 def write_geotiff(path: str | Path, raster: Raster) -> Path:
@@ -74,7 +88,13 @@ def write_geotiff(path: str | Path, raster: Raster) -> Path:
     north = raster.yll + rows * raster.cellsize
     values = np.where(np.isnan(raster.values), raster.nodata, raster.values)
     with rasterio.open(
-        path, "w", driver="GTiff", height=rows, width=cols, count=1, dtype="float64",
+        path,
+        "w",
+        driver="GTiff",
+        height=rows,
+        width=cols,
+        count=1,
+        dtype="float64",
         nodata=raster.nodata,
         transform=affine.Affine(raster.cellsize, 0.0, raster.xll, 0.0, -raster.cellsize, north),
     ) as ds:

@@ -41,8 +41,9 @@ _MAX_RUN = 64
 
 
 @njit
-def _jump_straight(occ: IntArray, c: int, step: int, side: int, horizon: int,
-                   cutting: bool, goal: int) -> int:
+def _jump_straight(
+    occ: IntArray, c: int, step: int, side: int, horizon: int, cutting: bool, goal: int
+) -> int:
     """From c along ``step`` (straight; ``side`` is perpendicular to it): a jump point or -1."""
     x = c
     run = 0
@@ -54,17 +55,22 @@ def _jump_straight(occ: IntArray, c: int, step: int, side: int, horizon: int,
         if x == goal or run >= _MAX_RUN:
             return x
         if cutting:
-            if (occ[x + side] <= horizon < occ[x + step + side]
-                    or occ[x - side] <= horizon < occ[x + step - side]):
+            if (
+                occ[x + side] <= horizon < occ[x + step + side]
+                or occ[x - side] <= horizon < occ[x + step - side]
+            ):
                 return x
-        elif (occ[x - step + side] <= horizon < occ[x + side]
-              or occ[x - step - side] <= horizon < occ[x - side]):
+        elif (
+            occ[x - step + side] <= horizon < occ[x + side]
+            or occ[x - step - side] <= horizon < occ[x - side]
+        ):
             return x
 
 
 @njit
-def _jump_diagonal(occ: IntArray, c: int, sx: int, sy: int, horizon: int, cutting: bool,
-                   goal: int) -> int:
+def _jump_diagonal(
+    occ: IntArray, c: int, sx: int, sy: int, horizon: int, cutting: bool, goal: int
+) -> int:
     """From c along ``sx + sy`` (sx = +-1, sy = +-pwidth): a jump point or -1."""
     x = c
     step = sx + sy
@@ -76,20 +82,44 @@ def _jump_diagonal(occ: IntArray, c: int, sx: int, sy: int, horizon: int, cuttin
         x += step
         if x == goal:
             return x
-        if cutting and (occ[x - sx] <= horizon < occ[x - sx + sy]
-                        or occ[x - sy] <= horizon < occ[x + sx - sy]):
+        if cutting and (
+            occ[x - sx] <= horizon < occ[x - sx + sy] or occ[x - sy] <= horizon < occ[x + sx - sy]
+        ):
             return x
-        if (_jump_straight(occ, x, sx, sy, horizon, cutting, goal) >= 0
-                or _jump_straight(occ, x, sy, sx, horizon, cutting, goal) >= 0):
+        if (
+            _jump_straight(occ, x, sx, sy, horizon, cutting, goal) >= 0
+            or _jump_straight(occ, x, sy, sx, horizon, cutting, goal) >= 0
+        ):
             return x
 
 
 @njit
-def _relax(occ: IntArray, c: int, ddx: int, ddy: int, pwidth: int, pad: int, width: int,
-           horizon: int, cutting: bool, goal: int, hkind: int, hscale: float, harr: FloatArray,
-           gx: int, gy: int, gen: int, seen: I32Array, done: I32Array, g: FloatArray,
-           parent: I32Array, k1: FloatArray, k2: FloatArray, items: IntArray,
-           meta: IntArray) -> None:
+def _relax(
+    occ: IntArray,
+    c: int,
+    ddx: int,
+    ddy: int,
+    pwidth: int,
+    pad: int,
+    width: int,
+    horizon: int,
+    cutting: bool,
+    goal: int,
+    hkind: int,
+    hscale: float,
+    harr: FloatArray,
+    gx: int,
+    gy: int,
+    gen: int,
+    seen: I32Array,
+    done: I32Array,
+    g: FloatArray,
+    parent: I32Array,
+    k1: FloatArray,
+    k2: FloatArray,
+    items: IntArray,
+    meta: IntArray,
+) -> None:
     sx = ddx
     sy = ddy * pwidth
     if ddx != 0 and ddy != 0:
@@ -117,11 +147,30 @@ def _relax(occ: IntArray, c: int, ddx: int, ddy: int, pwidth: int, pad: int, wid
 
 
 @njit
-def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, hkind: int,
-              hscale: float, harr: FloatArray, gx: int, gy: int, horizon: int, goal: int,
-              gen: int, seen: I32Array, done: I32Array, g: FloatArray, parent: I32Array,
-              k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray,
-              budget: int) -> int:
+def jps_cells(
+    occ: IntArray,
+    pwidth: int,
+    pad: int,
+    width: int,
+    cutting: bool,
+    hkind: int,
+    hscale: float,
+    harr: FloatArray,
+    gx: int,
+    gy: int,
+    horizon: int,
+    goal: int,
+    gen: int,
+    seen: I32Array,
+    done: I32Array,
+    g: FloatArray,
+    parent: I32Array,
+    k1: FloatArray,
+    k2: FloatArray,
+    items: IntArray,
+    meta: IntArray,
+    budget: int,
+) -> int:
     """JPS from the cells on the heap; returns 0 paused, 1 found, 2 exhausted (as astar_cells).
 
     ``parent`` links jump points; the start has parent -1.
@@ -144,9 +193,32 @@ def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, h
             for ddy in range(-1, 2):
                 for ddx in range(-1, 2):
                     if ddx != 0 or ddy != 0:
-                        _relax(occ, c, ddx, ddy, pwidth, pad, width, horizon, cutting, goal,
-                               hkind, hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2,
-                               items, meta)
+                        _relax(
+                            occ,
+                            c,
+                            ddx,
+                            ddy,
+                            pwidth,
+                            pad,
+                            width,
+                            horizon,
+                            cutting,
+                            goal,
+                            hkind,
+                            hscale,
+                            harr,
+                            gx,
+                            gy,
+                            gen,
+                            seen,
+                            done,
+                            g,
+                            parent,
+                            k1,
+                            k2,
+                            items,
+                            meta,
+                        )
             continue
         cy = c // pwidth
         cx = c - cy * pwidth
@@ -157,22 +229,166 @@ def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, h
         if ddx != 0 and ddy != 0:
             sx = ddx
             sy = ddy * pwidth
-            _relax(occ, c, ddx, 0, pwidth, pad, width, horizon, cutting, goal, hkind, hscale,
-                   harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
-            _relax(occ, c, 0, ddy, pwidth, pad, width, horizon, cutting, goal, hkind, hscale,
-                   harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
-            _relax(occ, c, ddx, ddy, pwidth, pad, width, horizon, cutting, goal, hkind, hscale,
-                   harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
+            _relax(
+                occ,
+                c,
+                ddx,
+                0,
+                pwidth,
+                pad,
+                width,
+                horizon,
+                cutting,
+                goal,
+                hkind,
+                hscale,
+                harr,
+                gx,
+                gy,
+                gen,
+                seen,
+                done,
+                g,
+                parent,
+                k1,
+                k2,
+                items,
+                meta,
+            )
+            _relax(
+                occ,
+                c,
+                0,
+                ddy,
+                pwidth,
+                pad,
+                width,
+                horizon,
+                cutting,
+                goal,
+                hkind,
+                hscale,
+                harr,
+                gx,
+                gy,
+                gen,
+                seen,
+                done,
+                g,
+                parent,
+                k1,
+                k2,
+                items,
+                meta,
+            )
+            _relax(
+                occ,
+                c,
+                ddx,
+                ddy,
+                pwidth,
+                pad,
+                width,
+                horizon,
+                cutting,
+                goal,
+                hkind,
+                hscale,
+                harr,
+                gx,
+                gy,
+                gen,
+                seen,
+                done,
+                g,
+                parent,
+                k1,
+                k2,
+                items,
+                meta,
+            )
             if cutting:
                 if occ[c - sx] <= horizon < occ[c - sx + sy]:
-                    _relax(occ, c, -ddx, ddy, pwidth, pad, width, horizon, cutting, goal, hkind,
-                           hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
+                    _relax(
+                        occ,
+                        c,
+                        -ddx,
+                        ddy,
+                        pwidth,
+                        pad,
+                        width,
+                        horizon,
+                        cutting,
+                        goal,
+                        hkind,
+                        hscale,
+                        harr,
+                        gx,
+                        gy,
+                        gen,
+                        seen,
+                        done,
+                        g,
+                        parent,
+                        k1,
+                        k2,
+                        items,
+                        meta,
+                    )
                 if occ[c - sy] <= horizon < occ[c + sx - sy]:
-                    _relax(occ, c, ddx, -ddy, pwidth, pad, width, horizon, cutting, goal, hkind,
-                           hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
+                    _relax(
+                        occ,
+                        c,
+                        ddx,
+                        -ddy,
+                        pwidth,
+                        pad,
+                        width,
+                        horizon,
+                        cutting,
+                        goal,
+                        hkind,
+                        hscale,
+                        harr,
+                        gx,
+                        gy,
+                        gen,
+                        seen,
+                        done,
+                        g,
+                        parent,
+                        k1,
+                        k2,
+                        items,
+                        meta,
+                    )
             continue
-        _relax(occ, c, ddx, ddy, pwidth, pad, width, horizon, cutting, goal, hkind, hscale,
-               harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
+        _relax(
+            occ,
+            c,
+            ddx,
+            ddy,
+            pwidth,
+            pad,
+            width,
+            horizon,
+            cutting,
+            goal,
+            hkind,
+            hscale,
+            harr,
+            gx,
+            gy,
+            gen,
+            seen,
+            done,
+            g,
+            parent,
+            k1,
+            k2,
+            items,
+            meta,
+        )
         step = ddx + ddy * pwidth
         for sign in (-1, 1):
             # the two sides, as (dx, dy) and as a flat offset
@@ -181,21 +397,92 @@ def jps_cells(occ: IntArray, pwidth: int, pad: int, width: int, cutting: bool, h
             side = ox + oy * pwidth
             if cutting:
                 if occ[c + side] <= horizon < occ[c + step + side]:
-                    _relax(occ, c, ddx + ox, ddy + oy, pwidth, pad, width, horizon, cutting,
-                           goal, hkind, hscale, harr, gx, gy, gen, seen, done, g, parent, k1,
-                           k2, items, meta)
+                    _relax(
+                        occ,
+                        c,
+                        ddx + ox,
+                        ddy + oy,
+                        pwidth,
+                        pad,
+                        width,
+                        horizon,
+                        cutting,
+                        goal,
+                        hkind,
+                        hscale,
+                        harr,
+                        gx,
+                        gy,
+                        gen,
+                        seen,
+                        done,
+                        g,
+                        parent,
+                        k1,
+                        k2,
+                        items,
+                        meta,
+                    )
             elif occ[c - step + side] <= horizon < occ[c + side]:
-                _relax(occ, c, ox, oy, pwidth, pad, width, horizon, cutting, goal, hkind,
-                       hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2, items, meta)
-                _relax(occ, c, ddx + ox, ddy + oy, pwidth, pad, width, horizon, cutting, goal,
-                       hkind, hscale, harr, gx, gy, gen, seen, done, g, parent, k1, k2, items,
-                       meta)
+                _relax(
+                    occ,
+                    c,
+                    ox,
+                    oy,
+                    pwidth,
+                    pad,
+                    width,
+                    horizon,
+                    cutting,
+                    goal,
+                    hkind,
+                    hscale,
+                    harr,
+                    gx,
+                    gy,
+                    gen,
+                    seen,
+                    done,
+                    g,
+                    parent,
+                    k1,
+                    k2,
+                    items,
+                    meta,
+                )
+                _relax(
+                    occ,
+                    c,
+                    ddx + ox,
+                    ddy + oy,
+                    pwidth,
+                    pad,
+                    width,
+                    horizon,
+                    cutting,
+                    goal,
+                    hkind,
+                    hscale,
+                    harr,
+                    gx,
+                    gy,
+                    gen,
+                    seen,
+                    done,
+                    g,
+                    parent,
+                    k1,
+                    k2,
+                    items,
+                    meta,
+                )
     return 2
 
 
 @njit
-def _walk(occ: IntArray, x: int, step: int, n: int, sx: int, sy: int, horizon: int,
-          cutting: bool) -> int:
+def _walk(
+    occ: IntArray, x: int, step: int, n: int, sx: int, sy: int, horizon: int, cutting: bool
+) -> int:
     """Cell reached after ``n`` moves of ``step`` from x, or -1 if one is not allowed.
 
     ``sx``/``sy`` are the two cells a diagonal passes (0 for a straight step)."""
@@ -209,8 +496,9 @@ def _walk(occ: IntArray, x: int, step: int, n: int, sx: int, sy: int, horizon: i
 
 
 @njit
-def direct_corner(occ: IntArray, pwidth: int, s: int, goal: int, horizon: int,
-                  cutting: bool) -> int:
+def direct_corner(
+    occ: IntArray, pwidth: int, s: int, goal: int, horizon: int, cutting: bool
+) -> int:
     """The bend of a free path as long as the octile distance (diagonal run then straight run,
     or the other way round), or -1. Such a path is shortest: nothing is shorter on any map."""
     sy_ = s // pwidth

@@ -27,8 +27,9 @@ I32Array = npt.NDArray[np.int32]
 _NEVER = np.int64(2**62)
 
 
-def padded_values(passable: BoolGrid | None, shape: tuple[int, int], pad: int,
-                  border: int) -> IntArray:
+def padded_values(
+    passable: BoolGrid | None, shape: tuple[int, int], pad: int, border: int
+) -> IntArray:
     """A flat padded value grid: ``NEVER`` on open cells, ``-1`` on blocked ones, ``border``
     on the border (``-1`` for ``spread_keys``, ``NEVER`` for ``sweep_keys``)."""
     height, width = shape
@@ -42,8 +43,9 @@ def padded_values(passable: BoolGrid | None, shape: tuple[int, int], pad: int,
 
 
 @njit
-def spread_keys(value: IntArray, steps: IntArray, src: IntArray, src_key: IntArray, edge: int,
-                hop_limit: int) -> IntArray:
+def spread_keys(
+    value: IntArray, steps: IntArray, src: IntArray, src_key: IntArray, edge: int, hop_limit: int
+) -> IntArray:
     """Least ``key + hops * edge`` from the sources to every open cell, into ``value``.
 
     ``value`` comes in as ``NEVER`` on open cells and ``-1`` on blocked ones (the border too),
@@ -98,8 +100,9 @@ def _take_row(a: IntArray, b: IntArray, diagonal: bool, edge: int) -> None:
 
 
 @njit
-def sweep_keys(value: IntArray, pad: int, pwidth: int, height: int, width: int, diagonal: bool,
-               edge: int) -> IntArray:
+def sweep_keys(
+    value: IntArray, pad: int, pwidth: int, height: int, width: int, diagonal: bool, edge: int
+) -> IntArray:
     """Two raster passes: ``value`` = least ``key + steps * edge`` for a unit neighbourhood.
 
     Exact through walls for Moore (``diagonal``) and von Neumann range 1: a least path between
@@ -125,8 +128,16 @@ def sweep_keys(value: IntArray, pad: int, pwidth: int, height: int, width: int, 
 
 
 @njit
-def spread_min_into(value: IntArray, pad: int, pwidth: int, height: int, width: int, p: int,
-                    vmax: int, field: IntArray) -> IntArray:
+def spread_min_into(
+    value: IntArray,
+    pad: int,
+    pwidth: int,
+    height: int,
+    width: int,
+    p: int,
+    vmax: int,
+    field: IntArray,
+) -> IntArray:
     """field = min(field, ceil(value / p)) over the unpadded cells with 0 <= value <= vmax."""
     inv = 1.0 / p
     exact_float = vmax < 2**52  # below this the float quotient is off by at most one
@@ -153,8 +164,9 @@ def spread_min_into(value: IntArray, pad: int, pwidth: int, height: int, width: 
 
 
 @njit
-def _ring_cell(field: IntArray, owner: I32Array, i: int, t: int, me: int,
-               ahead: IntArray, mine: int) -> int:
+def _ring_cell(
+    field: IntArray, owner: I32Array, i: int, t: int, me: int, ahead: IntArray, mine: int
+) -> int:
     """Lower field[c] to t (owned by obstacle ``me``); 1 if this obstacle may still matter
     beyond c: it is first here, ties, or the one ahead is not provably as fast (rank)."""
     v = field[i]
@@ -168,9 +180,22 @@ def _ring_cell(field: IntArray, owner: I32Array, i: int, t: int, me: int,
 
 
 @njit
-def ring_spread(field: IntArray, owner: I32Array, height: int, width: int, sx: int, sy: int,
-                appears: int, p: int, q: int, diagonal: bool, me: int, ahead: IntArray,
-                mine: int, budget: int) -> int:
+def ring_spread(
+    field: IntArray,
+    owner: I32Array,
+    height: int,
+    width: int,
+    sx: int,
+    sy: int,
+    appears: int,
+    p: int,
+    q: int,
+    diagonal: bool,
+    me: int,
+    ahead: IntArray,
+    mine: int,
+    budget: int,
+) -> int:
     """One single-cell obstacle through walls, ring by ring: field = min(field, a + ceil(k / r)).
 
     Ring k is the square (``diagonal``: Moore) or diamond (von Neumann) at distance k from the

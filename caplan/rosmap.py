@@ -130,8 +130,9 @@ class RosMap:
     def walls(self, unknown: UnknownAs = "wall") -> BoolGrid:
         """True where caplan should see a wall; unknown cells follow ``unknown``."""
         if unknown not in ("wall", "free"):
-            raise ScenarioError(f"unknown cells are 'wall' or 'free', got {unknown!r}",
-                                field="unknown")
+            raise ScenarioError(
+                f"unknown cells are 'wall' or 'free', got {unknown!r}", field="unknown"
+            )
         blocked = self.cells == OCCUPIED
         if unknown == "wall":
             blocked |= self.cells == UNKNOWN
@@ -153,8 +154,9 @@ def _number(doc: dict[str, Any], key: str, where: str) -> float:
         raise ScenarioError(f"{where}: the map YAML has no {key!r}", field=f"map.{key}")
     value = doc[key]
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ScenarioError(f"{where}: {key} must be a finite number, got {value!r}",
-                            field=f"map.{key}")
+        raise ScenarioError(
+            f"{where}: {key} must be a finite number, got {value!r}", field=f"map.{key}"
+        )
     return float(value)
 
 
@@ -171,39 +173,50 @@ def read_map_yaml(path: str | Path) -> MapMeta:
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{path} is not valid YAML: {exc}", field="map") from None
     if not isinstance(doc, dict):
-        raise ScenarioError(f"{path}: a map YAML is a mapping of keys, got {type(doc).__name__}",
-                            field="map")
+        raise ScenarioError(
+            f"{path}: a map YAML is a mapping of keys, got {type(doc).__name__}", field="map"
+        )
     image = doc.get("image")
     if not isinstance(image, str) or not image.strip():
-        raise ScenarioError(f"{path}: 'image' must name the PGM/PNG file, got {image!r}",
-                            field="map.image")
+        raise ScenarioError(
+            f"{path}: 'image' must name the PGM/PNG file, got {image!r}", field="map.image"
+        )
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
     resolution = _number(doc, "resolution", str(path))
     if resolution <= 0:
-        raise ScenarioError(f"{path}: resolution must be > 0, got {resolution}",
-                            field="map.resolution")
+        raise ScenarioError(
+            f"{path}: resolution must be > 0, got {resolution}", field="map.resolution"
+        )
     origin = doc.get("origin")
-    if (not isinstance(origin, list) or len(origin) not in (2, 3)
-            or not all(isinstance(v, int | float) and not isinstance(v, bool)
-                       and math.isfinite(v) for v in origin)):
-        raise ScenarioError(f"{path}: origin must be [x, y, yaw] numbers, got {origin!r}",
-                            field="map.origin")
+    if (
+        not isinstance(origin, list)
+        or len(origin) not in (2, 3)
+        or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in origin
+        )
+    ):
+        raise ScenarioError(
+            f"{path}: origin must be [x, y, yaw] numbers, got {origin!r}", field="map.origin"
+        )
     ox, oy, *rest = (float(v) for v in origin)
     occupied = _number(doc, "occupied_thresh", str(path))
     free = _number(doc, "free_thresh", str(path))
     for key, value in (("occupied_thresh", occupied), ("free_thresh", free)):
         if not 0.0 <= value <= 1.0:
-            raise ScenarioError(f"{path}: {key} must be within [0, 1], got {value}",
-                                field=f"map.{key}")
+            raise ScenarioError(
+                f"{path}: {key} must be within [0, 1], got {value}", field=f"map.{key}"
+            )
     negate = doc.get("negate", 0)
     if negate not in (0, 1):  # True/False compare equal to 1/0
         raise ScenarioError(f"{path}: negate must be 0 or 1, got {negate!r}", field="map.negate")
     mode = doc.get("mode", "trinary")
     if mode not in MODES:
-        raise ScenarioError(f"{path}: mode must be one of {', '.join(MODES)}, got {mode!r}",
-                            field="map.mode")
+        raise ScenarioError(
+            f"{path}: mode must be one of {', '.join(MODES)}, got {mode!r}", field="map.mode"
+        )
     return MapMeta(
         image=image_path,
         resolution=resolution,
@@ -225,7 +238,9 @@ def _channels(image: Any, source: str) -> tuple[npt.NDArray[np.uint8], bool]:
     elif mode in ("I", "I;16", "I;16B", "I;16L", "F"):
         raise ScenarioError(
             f"{source}: {mode} images (16-bit or float) are not supported; save the map with "
-            "8 bits per channel", field="map.image")
+            "8 bits per channel",
+            field="map.image",
+        )
     elif mode not in ("L", "LA", "RGB", "RGBA"):
         image = image.convert("RGB")
     data = np.asarray(image, dtype=np.uint8)
@@ -256,8 +271,10 @@ def classify_pixels(
 ) -> CellGrid:
     """Per pixel ``OCCUPIED``/``FREE``/``UNKNOWN`` from ``(H, W, C)`` 8-bit channels."""
     if reading not in READINGS:
-        raise ScenarioError(f"--ros-thresholds is one of {', '.join(READINGS)}, got {reading!r}",
-                            field="ros_thresholds")
+        raise ScenarioError(
+            f"--ros-thresholds is one of {', '.join(READINGS)}, got {reading!r}",
+            field="ros_thresholds",
+        )
     chans = np.asarray(channels, dtype=np.uint8)
     if chans.ndim == 2:
         chans = chans[:, :, None]
@@ -304,8 +321,9 @@ def _assign(out: CellGrid, occ: BoolGrid, free: BoolGrid, reading: Reading) -> N
         out[free] = FREE
 
 
-def _tests(p: FloatArray, occupied: float, free: float,
-           reading: Reading) -> tuple[BoolGrid, BoolGrid]:
+def _tests(
+    p: FloatArray, occupied: float, free: float, reading: Reading
+) -> tuple[BoolGrid, BoolGrid]:
     if reading == "humble":
         return np.asarray(p > occupied), np.asarray(p < free)
     return np.asarray(p >= occupied), np.asarray(p <= free)
@@ -317,7 +335,9 @@ def load_ros_map(path: str | Path, *, reading: Reading = "humble") -> RosMap:
     if path.suffix.lower() in (".pgm", ".png", ".bmp", ".jpg", ".jpeg"):
         raise ScenarioError(
             f"{path} is an image; give the map's YAML file, which holds its resolution, origin "
-            "and thresholds", field="map")
+            "and thresholds",
+            field="map",
+        )
     meta = read_map_yaml(path)
     pil = _pil_image()
     try:
@@ -327,8 +347,9 @@ def load_ros_map(path: str | Path, *, reading: Reading = "humble") -> RosMap:
     except ScenarioError:
         raise
     except (OSError, ValueError, SyntaxError) as exc:
-        raise ScenarioError(f"cannot read map image {meta.image}: {exc}",
-                            field="map.image") from None
+        raise ScenarioError(
+            f"cannot read map image {meta.image}: {exc}", field="map.image"
+        ) from None
     cells = classify_pixels(
         channels,
         has_alpha=has_alpha,

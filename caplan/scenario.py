@@ -112,9 +112,7 @@ class Grid(_Model):
 
     @field_validator("origin")
     @classmethod
-    def _origin_finite(
-        cls, value: tuple[float, ...] | None
-    ) -> tuple[float, ...] | None:
+    def _origin_finite(cls, value: tuple[float, ...] | None) -> tuple[float, ...] | None:
         if value is not None and not all(math.isfinite(v) for v in value):
             raise PydanticCustomError("invalid_grid", "origin values must be finite numbers")
         return value
@@ -262,8 +260,13 @@ class Hazard(_Model):
                         "invalid_hazard",
                         "arrival row {row}, column {col} is {value}, which at per_step "
                         "{per_step} is more than {cap} steps away; use null for never",
-                        {"row": y, "col": x, "value": v, "per_step": self.per_step,
-                         "cap": MAX_STEPS},
+                        {
+                            "row": y,
+                            "col": x,
+                            "value": v,
+                            "per_step": self.per_step,
+                            "cap": MAX_STEPS,
+                        },
                     )
         return self
 
@@ -346,8 +349,12 @@ def _user_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
     return tuple(
         part
         for i, part in enumerate(loc)
-        if not (i >= 2 and loc[i - 2] == "events" and isinstance(loc[i - 1], int)
-                and part in _EVENT_TAGS)
+        if not (
+            i >= 2
+            and loc[i - 2] == "events"
+            and isinstance(loc[i - 1], int)
+            and part in _EVENT_TAGS
+        )
     )
 
 

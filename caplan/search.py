@@ -148,8 +148,6 @@ class _Workspace:
             self.lab_parent = _grown(self.lab_parent, size)
 
 
-
-
 _Arr = TypeVar("_Arr", bound=npt.NDArray[Any])
 
 
@@ -204,8 +202,7 @@ def padded_grid(occupancy: IntArray, moves: Moves) -> PaddedGrid:
     occ[pad : pad + height, pad : pad + width] = occupancy
     dx = np.asarray(moves.dx, dtype=np.int64)
     dy = np.asarray(moves.dy, dtype=np.int64)
-    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth,
-                      moves)
+    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth, moves)
 
 
 def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]:
@@ -256,8 +253,10 @@ def _check_deadline(deadline: float | None) -> None:
 
 def _prepared(occupancy: IntArray | PaddedGrid, moves: Moves) -> PaddedGrid:
     if isinstance(occupancy, PaddedGrid):
-        if occupancy.moves is not moves and not (np.array_equal(occupancy.side_a, moves.dx)
-                and np.array_equal(occupancy.side_b, moves.dy * occupancy.pwidth)):
+        if occupancy.moves is not moves and not (
+            np.array_equal(occupancy.side_a, moves.dx)
+            and np.array_equal(occupancy.side_b, moves.dy * occupancy.pwidth)
+        ):
             raise ValueError("this PaddedGrid was built for other moves")
         return occupancy
     return padded_grid(occupancy, moves)
@@ -271,10 +270,23 @@ class _Found:
     time_cut: bool
 
 
-def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: FloatArray,
-               start: tuple[int, int], goal: tuple[int, int], corner_rule: bool | None, *,
-               flowing: bool, horizon: int, t0: int, max_time: int, deadline: float | None,
-               budget: int) -> _Found:
+def _run_cells(
+    grid: PaddedGrid,
+    moves: Moves,
+    hkind: int,
+    hscale: float,
+    harr: FloatArray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    corner_rule: bool | None,
+    *,
+    flowing: bool,
+    horizon: int,
+    t0: int,
+    max_time: int,
+    deadline: float | None,
+    budget: int,
+) -> _Found:
     ws = _workspace()
     gen = ws.begin(grid.occ.size)
     s = grid.flat(start)
@@ -303,16 +315,65 @@ def _run_cells(grid: PaddedGrid, moves: Moves, hkind: int, hscale: float, harr: 
     while True:
         ws.heap(int(meta[0]) + budget * n_moves + 1)
         if corner_rule is not None:
-            status = jps_cells(grid.occ, grid.pwidth, grid.pad, grid.width, corner_rule, hkind,
-                               hscale, harr, goal[0], goal[1], horizon, goal_idx, gen, ws.seen,
-                               ws.done, ws.g, ws.parent, ws.k1, ws.k2, ws.items, meta, budget)
+            status = jps_cells(
+                grid.occ,
+                grid.pwidth,
+                grid.pad,
+                grid.width,
+                corner_rule,
+                hkind,
+                hscale,
+                harr,
+                goal[0],
+                goal[1],
+                horizon,
+                goal_idx,
+                gen,
+                ws.seen,
+                ws.done,
+                ws.g,
+                ws.parent,
+                ws.k1,
+                ws.k2,
+                ws.items,
+                meta,
+                budget,
+            )
         else:
-            status = astar_cells(grid.occ, grid.pwidth, grid.pad, grid.width, grid.steps,
-                                 moves.dx, moves.dy, moves.length, grid.side_a, grid.side_b,
-                                 moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
-                                 flowing, horizon, t0, max_time, goal_idx, gen, ws.seen,
-                                 ws.done, ws.g, ws.steps, ws.parent, ws.k1, ws.k2, ws.items,
-                                 meta, budget)
+            status = astar_cells(
+                grid.occ,
+                grid.pwidth,
+                grid.pad,
+                grid.width,
+                grid.steps,
+                moves.dx,
+                moves.dy,
+                moves.length,
+                grid.side_a,
+                grid.side_b,
+                moves.check_corners,
+                hkind,
+                hscale,
+                harr,
+                goal[0],
+                goal[1],
+                flowing,
+                horizon,
+                t0,
+                max_time,
+                goal_idx,
+                gen,
+                ws.seen,
+                ws.done,
+                ws.g,
+                ws.steps,
+                ws.parent,
+                ws.k1,
+                ws.k2,
+                ws.items,
+                meta,
+                budget,
+            )
         if status != _PAUSED:
             break
         _check_deadline(deadline)
@@ -360,9 +421,22 @@ def search_cells(
     corner_rule = None if flowing or method == "astar" else _jps_corner_rule(moves)
     if method == "jps" and corner_rule is None:
         raise ValueError("jump point search needs a frozen search with the 8 unit moves")
-    found = _run_cells(grid, moves, hkind, hscale, harr, start, goal, corner_rule,
-                       flowing=flowing, horizon=horizon, t0=t0, max_time=max_time,
-                       deadline=deadline, budget=budget)
+    found = _run_cells(
+        grid,
+        moves,
+        hkind,
+        hscale,
+        harr,
+        start,
+        goal,
+        corner_rule,
+        flowing=flowing,
+        horizon=horizon,
+        t0=t0,
+        max_time=max_time,
+        deadline=deadline,
+        budget=budget,
+    )
     return SearchOutcome(found.path, found.expanded, found.time_cut)
 
 
@@ -403,12 +477,38 @@ def search_labels(
     while True:
         ws.heap(int(meta[0]) + budget * n_moves + 1)
         ws.labels(int(meta[4]) + budget * n_moves + 1)
-        status = label_search(grid.occ, grid.pwidth, grid.pad, width, grid.steps, moves.dx,
-                              moves.dy, moves.length, grid.side_a, grid.side_b,
-                              moves.check_corners, hkind, hscale, harr, goal[0], goal[1],
-                              max_time, goal_idx, gen, ws.seen, ws.steps, ws.lab_cell,
-                              ws.lab_time, ws.lab_len, ws.lab_parent, ws.k1, ws.k2, ws.items,
-                              meta, budget)
+        status = label_search(
+            grid.occ,
+            grid.pwidth,
+            grid.pad,
+            width,
+            grid.steps,
+            moves.dx,
+            moves.dy,
+            moves.length,
+            grid.side_a,
+            grid.side_b,
+            moves.check_corners,
+            hkind,
+            hscale,
+            harr,
+            goal[0],
+            goal[1],
+            max_time,
+            goal_idx,
+            gen,
+            ws.seen,
+            ws.steps,
+            ws.lab_cell,
+            ws.lab_time,
+            ws.lab_len,
+            ws.lab_parent,
+            ws.k1,
+            ws.k2,
+            ws.items,
+            meta,
+            budget,
+        )
         if status != _PAUSED:
             break
         _check_deadline(deadline)

@@ -23,10 +23,12 @@ __all__ = ["StaticMap", "StaticPath", "moore_moves", "shortest_path"]
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
 
+
 def moore_moves(corner_cutting: bool = False) -> Moves:
     """The 8 unit moves with Euclidean lengths, corners checked unless ``corner_cutting``."""
-    offs = np.array([(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dx or dy],
-                    dtype=np.int64)
+    offs = np.array(
+        [(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dx or dy], dtype=np.int64
+    )
     diagonal = (offs[:, 0] != 0) & (offs[:, 1] != 0)
     return Moves(
         dx=np.ascontiguousarray(offs[:, 0]),
@@ -56,8 +58,13 @@ class StaticMap:
         self._grid = padded_grid(occupancy, self.moves)
         self._rule = _jps_corner_rule(self.moves)
 
-    def path(self, start: tuple[int, int], goal: tuple[int, int], *,
-             method: Literal["jps", "astar"] = "jps") -> StaticPath:
+    def path(
+        self,
+        start: tuple[int, int],
+        goal: tuple[int, int],
+        *,
+        method: Literal["jps", "astar"] = "jps",
+    ) -> StaticPath:
         """Least-length path from ``start`` to ``goal`` (cells as (x, y))."""
         height, width = self.walls.shape
         for name, (x, y) in (("start", start), ("goal", goal)):
@@ -65,13 +72,27 @@ class StaticMap:
                 raise ValueError(f"{name} [{x}, {y}] is outside the {width}x{height} map")
         if self.walls[start[1], start[0]] or self.walls[goal[1], goal[0]]:
             return StaticPath(None, float("inf"), 0)
-        found = _run_cells(self._grid, self.moves, H_OCTILE, 1.0, _NO_ARRAY, start, goal,
-                           self._rule if method == "jps" else None, flowing=False, horizon=0,
-                           t0=0, max_time=2**62, deadline=None, budget=_BUDGET)
+        found = _run_cells(
+            self._grid,
+            self.moves,
+            H_OCTILE,
+            1.0,
+            _NO_ARRAY,
+            start,
+            goal,
+            self._rule if method == "jps" else None,
+            flowing=False,
+            horizon=0,
+            t0=0,
+            max_time=2**62,
+            deadline=None,
+            budget=_BUDGET,
+        )
         return StaticPath(found.path, found.cost, found.expanded)
 
 
-def shortest_path(walls: BoolGrid, start: tuple[int, int], goal: tuple[int, int], *,
-                  corner_cutting: bool = False) -> StaticPath:
+def shortest_path(
+    walls: BoolGrid, start: tuple[int, int], goal: tuple[int, int], *, corner_cutting: bool = False
+) -> StaticPath:
     """One query on a map used once (``StaticMap`` for many)."""
     return StaticMap(walls, corner_cutting=corner_cutting).path(start, goal)

@@ -80,8 +80,9 @@ class ContractError(AssertionError):
 class NotAdmissibleError(ContractError):
     """A heuristic's own ``admissibility_factor`` is above 1 for the robot and cost checked."""
 
-    def __init__(self, plugin: type[Plugin], check: str, case: str, detail: str,
-                 factor: float) -> None:
+    def __init__(
+        self, plugin: type[Plugin], check: str, case: str, detail: str, factor: float
+    ) -> None:
         super().__init__(plugin, check, case, detail)
         self.factor = factor
 

@@ -159,8 +159,9 @@ def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
         raise ScenarioError(f"{what} [{cell[0]}, {cell[1]}] is on a wall", field=where, code=code)
 
 
-def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
-                  where: str) -> NeighborhoodPlugin:
+def _neighborhood(
+    registry: Registry, spec_name: str, params: dict[str, object], where: str
+) -> NeighborhoodPlugin:
     plugin = cast(
         NeighborhoodPlugin,
         registry.build("caplan.neighborhoods", spec_name, params, field=where),
@@ -177,9 +178,14 @@ def _neighborhood(registry: Registry, spec_name: str, params: dict[str, object],
     return plugin
 
 
-def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: str,
-              hoods: dict[str, NeighborhoodPlugin], appears_at: int | None = None,
-              ) -> ObstacleModel:
+def _obstacle(
+    registry: Registry,
+    obstacle: Obstacle,
+    walls: BoolGrid,
+    where: str,
+    hoods: dict[str, NeighborhoodPlugin],
+    appears_at: int | None = None,
+) -> ObstacleModel:
     height, width = walls.shape
     for i, cell in enumerate(obstacle.cells):
         if not _inside(cell, width, height):
@@ -193,8 +199,7 @@ def _obstacle(registry: Registry, obstacle: Obstacle, walls: BoolGrid, where: st
     key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
     hood = hoods.get(key)
     if hood is None:
-        hood = hoods[key] = _neighborhood(registry, spec.name, spec.params,
-                                          f"{where}.neighborhood")
+        hood = hoods[key] = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
     assert obstacle.id is not None
     return ObstacleModel(
         id=obstacle.id,
@@ -247,8 +252,11 @@ def _choose_heuristic(
         )
         with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
             factor = float(plugin.admissibility_factor(offsets, costs))
-            per_move = np.asarray(plugin.estimate(np.abs(offsets[:, 0]).astype(float),
-                                                  np.abs(offsets[:, 1]).astype(float)))
+            per_move = np.asarray(
+                plugin.estimate(
+                    np.abs(offsets[:, 0]).astype(float), np.abs(offsets[:, 1]).astype(float)
+                )
+            )
         if factor > 1.0 + 1e-9 and not scenario.planner.allow_inadmissible:
             worst = int(np.argmax(per_move / costs))
             raise ScenarioError(
@@ -261,8 +269,11 @@ def _choose_heuristic(
     # Default: the tightest built-in once each is scaled down to admissibility.
     best: tuple[float, str, HeuristicPlugin, float] | None = None
     for entry in registry.plugins:
-        if (entry.entry.group != "caplan.heuristics" or entry.cls is None
-                or entry.entry.distribution != BUILTIN_DISTRIBUTION):
+        if (
+            entry.entry.group != "caplan.heuristics"
+            or entry.cls is None
+            or entry.entry.distribution != BUILTIN_DISTRIBUTION
+        ):
             continue
         plugin = cast(HeuristicPlugin, entry.cls())
         factor = plugin.admissibility_factor(offsets, costs)
@@ -329,8 +340,7 @@ def compile_world(
                     f"got appears_at={given}",
                     field=f"{where}.obstacle.appears_at",
                 )
-            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", hoods,
-                              event.at)
+            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", hoods, event.at)
             arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
             event_obstacles.append((f"{where}.obstacle", model))
         else:

@@ -36,13 +36,17 @@ def main() -> int:
     for source in sources:
         scenario = json.loads(source.read_text(encoding="utf-8"))
         stem = source.stem
-        jobs = [(OUT / f"{stem}.png", render_png(scenario, planner="adaptive")),
-                (OUT / f"{stem}-compare.png", render_png(scenario, compare=PLANNERS))]
+        jobs = [
+            (OUT / f"{stem}.png", render_png(scenario, planner="adaptive")),
+            (OUT / f"{stem}-compare.png", render_png(scenario, compare=PLANNERS)),
+        ]
         if stem == ANIMATED:
-            jobs.append((OUT / f"{stem}-at{AT}.png", render_png(scenario, planner="adaptive",
-                                                                at=AT)))
-            jobs.append((OUT / f"{stem}.gif", render_gif(scenario, planner="adaptive",
-                                                         max_frames=120)))
+            jobs.append(
+                (OUT / f"{stem}-at{AT}.png", render_png(scenario, planner="adaptive", at=AT))
+            )
+            jobs.append(
+                (OUT / f"{stem}.gif", render_gif(scenario, planner="adaptive", max_frames=120))
+            )
         for path, image in jobs:
             path.write_bytes(image.data)
             written.append(path)

@@ -26,8 +26,10 @@ def main() -> None:
             runs = [caplan.plan(scenario, planner=name) for _ in range(6)][1:]
             r = runs[-1]
             ms = statistics.median(x.stats.planning_ms for x in runs)
-            print(f"| {path.stem} | {name} | {r.status} | {r.arrival_time} | "
-                  f"{r.path_length:.2f} | {r.stats.replans} | {ms:.1f} |")
+            print(
+                f"| {path.stem} | {name} | {r.status} | {r.arrival_time} | "
+                f"{r.path_length:.2f} | {r.stats.replans} | {ms:.1f} |"
+            )
 
 
 if __name__ == "__main__":

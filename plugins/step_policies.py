@@ -52,8 +52,9 @@ def compress_path(path: npt.NDArray[np.int64]) -> FloatArray:
     return corners
 
 
-def _orient(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray,
-            cx: FloatArray, cy: FloatArray) -> FloatArray:
+def _orient(
+    ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray, cx: FloatArray, cy: FloatArray
+) -> FloatArray:
     return np.sign((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
 
 
@@ -72,8 +73,10 @@ def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.ND
         # Collinear pieces need their projections to overlap as well.
         collinear = (o1 == 0) & (o2 == 0)
         overlap = (
-            (np.minimum(ax, bx) <= max(px, qx)) & (min(px, qx) <= np.maximum(ax, bx))
-            & (np.minimum(ay, by) <= max(py, qy)) & (min(py, qy) <= np.maximum(ay, by))
+            (np.minimum(ax, bx) <= max(px, qx))
+            & (min(px, qx) <= np.maximum(ax, bx))
+            & (np.minimum(ay, by) <= max(py, qy))
+            & (min(py, qy) <= np.maximum(ay, by))
         )
         hit |= proper & (~collinear | overlap)
     return hit
@@ -94,8 +97,9 @@ class Paper(StepPolicyPlugin):
         t = ctx.time
         rx, ry = ctx.position
         gx, gy = ctx.goal
-        reach = float(np.max(np.maximum(np.abs(ctx.robot_offsets[:, 0]),
-                                        np.abs(ctx.robot_offsets[:, 1]))))
+        reach = float(
+            np.max(np.maximum(np.abs(ctx.robot_offsets[:, 0]), np.abs(ctx.robot_offsets[:, 1])))
+        )
         # Never predict past the earliest the robot could be at the goal: beyond it the prediction
         # only blocks cells the robot will have left (the paper's "best case").
         bound = max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))

@@ -82,16 +82,22 @@ def smoke_arrival(walls: npt.NDArray[np.bool_]) -> npt.NDArray[np.float64]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "examples"
-                                             / "maps"))
+    parser.add_argument(
+        "--out", default=str(Path(__file__).resolve().parents[1] / "examples" / "maps")
+    )
     out = Path(parser.parse_args().out)
     out.mkdir(parents=True, exist_ok=True)
 
     walls, unknown = room_walls()
-    write_ros_map(out / "sample_room.yaml", walls, resolution=RESOLUTION, origin=ORIGIN,
-                  unknown=unknown, comment="CREATOR: caplan make_sample_maps.py 0.250 m/pix")
-    smoke = Raster(values=smoke_arrival(walls), xll=ORIGIN[0], yll=ORIGIN[1],
-                   cellsize=RESOLUTION)
+    write_ros_map(
+        out / "sample_room.yaml",
+        walls,
+        resolution=RESOLUTION,
+        origin=ORIGIN,
+        unknown=unknown,
+        comment="CREATOR: caplan make_sample_maps.py 0.250 m/pix",
+    )
+    smoke = Raster(values=smoke_arrival(walls), xll=ORIGIN[0], yll=ORIGIN[1], cellsize=RESOLUTION)
     write_esri_ascii(out / "sample_smoke.asc", smoke, per_line=10)
 
     room = {
@@ -119,8 +125,11 @@ def main() -> None:
         "start": [150, 190],
         "goal": [240, 190],
     }
-    for name, scenario in (("room.json", room), ("turtlebot3.json", turtlebot),
-                           ("flatland-crossing.json", flatland)):
+    for name, scenario in (
+        ("room.json", room),
+        ("turtlebot3.json", turtlebot),
+        ("flatland-crossing.json", flatland),
+    ):
         (out / name).write_text(json.dumps(scenario, indent=2) + "\n", encoding="utf-8")
     print(f"wrote sample maps to {out}")
 

@@ -128,9 +128,7 @@ class Spreader:
         )
 
 
-def spreaders_of(
-    scenario: dict[str, Any], *, include_events: bool | int = True
-) -> list[Spreader]:
+def spreaders_of(scenario: dict[str, Any], *, include_events: bool | int = True) -> list[Spreader]:
     """The obstacles, with the added ones of events (all of them, or those with at <= an int)."""
     walls = walls_of(scenario["grid"])
     obstacles = [(ob, int(ob.get("appears_at", 0))) for ob in scenario.get("obstacles", [])]
@@ -160,8 +158,7 @@ def hazard_steps(hazard: dict[str, Any]) -> list[list[int | None]]:
     """floor(arrival / per_step) in exact decimals; None where the hazard never arrives."""
     dt = exact(hazard["per_step"])
     return [
-        [None if v is None else math.floor(exact(v) / dt) for v in row]
-        for row in hazard["arrival"]
+        [None if v is None else math.floor(exact(v) / dt) for v in row] for row in hazard["arrival"]
     ]
 
 
@@ -243,7 +240,12 @@ def move_ok(tl: Timeline, p: Cell, q: Cell, t: int, corner_cutting: bool) -> boo
 
 
 def earliest_arrival(
-    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, horizon: int,
+    tl: Timeline,
+    start: Cell,
+    goal: Cell,
+    moves: Offsets,
+    corner_cutting: bool,
+    horizon: int,
     t0: int = 0,
 ) -> int | None:
     """The first t <= horizon at which some safe trajectory (waits allowed) that stands on
@@ -276,7 +278,12 @@ def ever_arrives(
 
 
 def least_length(
-    tl: Timeline, start: Cell, goal: Cell, moves: Offsets, corner_cutting: bool, max_time: int,
+    tl: Timeline,
+    start: Cell,
+    goal: Cell,
+    moves: Offsets,
+    corner_cutting: bool,
+    max_time: int,
     t0: int = 0,
 ) -> tuple[float, int] | None:
     """Least path length (and the time of that arrival) over safe trajectories from ``start`` at
@@ -336,8 +343,11 @@ def astar_static(
                 q = (c[0] + dx, c[1] + dy)
                 if not free(*q):
                     continue
-                if dx and dy and not corner_cutting and not (
-                    free(c[0] + dx, c[1]) and free(c[0], c[1] + dy)
+                if (
+                    dx
+                    and dy
+                    and not corner_cutting
+                    and not (free(c[0] + dx, c[1]) and free(c[0], c[1] + dy))
                 ):
                     continue
                 ng = gc + (math.sqrt(2) if dx and dy else 1.0)

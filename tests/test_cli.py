@@ -22,8 +22,15 @@ SCRIPT = shutil.which("caplan", path=str(Path(sys.executable).parent)) or shutil
 def caplan_cmd(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     assert SCRIPT is not None, "the caplan console script is not installed"
     env = {k: v for k, v in os.environ.items() if k != "CAPLAN_DEBUG"}
-    return subprocess.run([SCRIPT, *map(str, args)], capture_output=True, text=True, cwd=cwd,
-                          env=env, timeout=120, check=False)
+    return subprocess.run(
+        [SCRIPT, *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=120,
+        check=False,
+    )
 
 
 def write(path: Path, data: Any) -> Path:
@@ -80,8 +87,9 @@ CRLF_MAP = "type octile\r\nheight 3\r\nwidth 6\r\nmap\r\n......\r\n.@@@..\r\n...
 
 def test_plan_with_a_crlf_movingai_map(tmp_path: Path) -> None:
     (tmp_path / "room.map").write_bytes(CRLF_MAP.encode("ascii"))
-    scenario = write(tmp_path / "s.json", {"start": [0, 1], "goal": [5, 1],
-                                           "planner": {"name": "exact_length"}})
+    scenario = write(
+        tmp_path / "s.json", {"start": [0, 1], "goal": [5, 1], "planner": {"name": "exact_length"}}
+    )
     proc = caplan_cmd("plan", scenario, "--map", tmp_path / "room.map")
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
@@ -96,8 +104,10 @@ def test_plan_with_grid_movingai_relative_to_the_scenario(tmp_path: Path) -> Non
     maps = tmp_path / "maps"
     maps.mkdir()
     (maps / "room.map").write_bytes(CRLF_MAP.replace("\r\n", "\n").encode("ascii"))
-    scenario = write(tmp_path / "s.json", {"grid": {"movingai": "maps/room.map"},
-                                           "start": [0, 1], "goal": [5, 1]})
+    scenario = write(
+        tmp_path / "s.json",
+        {"grid": {"movingai": "maps/room.map"}, "start": [0, 1], "goal": [5, 1]},
+    )
     proc = caplan_cmd("plan", scenario, cwd=maps)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["status"] == "reached"
@@ -112,8 +122,10 @@ def test_bad_map_file_is_one_line(tmp_path: Path) -> None:
 
 BAD_SCENARIOS: list[tuple[dict[str, Any], list[str]]] = [
     ({"obstacles": [{"cells": [[4, 0]], "rate": -1}]}, ["obstacles[0].rate", "-1"]),
-    ({"obstacles": [{"cells": [[4, 0]], "rate": 1, "neighborhood": "hex"}]},
-     ["UNKNOWN_PLUGIN", "'hex'"]),
+    (
+        {"obstacles": [{"cells": [[4, 0]], "rate": 1, "neighborhood": "hex"}]},
+        ["UNKNOWN_PLUGIN", "'hex'"],
+    ),
     ({"start": [9, 9]}, ["OUTSIDE_GRID", "start", "[9, 9]"]),
     ({"goal": [2, 1]}, ["GOAL_OCCUPIED", "goal"]),
     ({"grid": {"walls": ["......", "..x...", "......"]}}, ["row 1", "column 2"]),
@@ -122,8 +134,10 @@ BAD_SCENARIOS: list[tuple[dict[str, Any], list[str]]] = [
 
 
 def test_plan_bad_scenario_is_one_line(tmp_path: Path) -> None:
-    paths = [write(tmp_path / f"s{i}.json", {**SMALL, **change})
-             for i, (change, _) in enumerate(BAD_SCENARIOS)]
+    paths = [
+        write(tmp_path / f"s{i}.json", {**SMALL, **change})
+        for i, (change, _) in enumerate(BAD_SCENARIOS)
+    ]
     with ThreadPoolExecutor(max_workers=3) as pool:  # each run starts a Python: overlap them
         procs = list(pool.map(lambda p: caplan_cmd("plan", p), paths))
     for proc, (_, words) in zip(procs, BAD_SCENARIOS, strict=True):
@@ -167,8 +181,18 @@ def test_predict_negative_time_is_one_line(tmp_path: Path) -> None:
 def test_plugins_lists_the_built_ins() -> None:
     proc = caplan_cmd("plugins")
     assert proc.returncode == 0, proc.stderr
-    for name in ("moore", "von_neumann", "custom", "octile", "euclidean", "chebyshev",
-                 "manhattan", "zero", "paper", "fixed"):
+    for name in (
+        "moore",
+        "von_neumann",
+        "custom",
+        "octile",
+        "euclidean",
+        "chebyshev",
+        "manhattan",
+        "zero",
+        "paper",
+        "fixed",
+    ):
         assert name in proc.stdout
     proc = caplan_cmd("plugins", "--json")
     assert proc.returncode == 0, proc.stderr

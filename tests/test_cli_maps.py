@@ -45,30 +45,35 @@ def _shared_data() -> None:
             pytest.fail(f"{path} is missing; shared/ must sit beside the repository")
 
 
-def test_turtlebot_map_plan_and_csv_in_metres(capsys: pytest.CaptureFixture[str],
-                                              tmp_path: Path) -> None:
+def test_turtlebot_map_plan_and_csv_in_metres(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     scenario = tmp_path / "tb3.json"
-    scenario.write_text(json.dumps({"grid": {"width": 1, "height": 1}, "start": [150, 190],
-                                    "goal": [240, 190]}), encoding="utf-8")
+    scenario.write_text(
+        json.dumps({"grid": {"width": 1, "height": 1}, "start": [150, 190], "goal": [240, 190]}),
+        encoding="utf-8",
+    )
     result = _json(capsys, str(scenario), "--map", str(TURTLEBOT), "--planner", "exact_time")
     assert result["status"] == "reached" and result["verified"]["collision_free"]
-    code, out, _ = _run(capsys, str(scenario), "--map", str(TURTLEBOT), "--planner",
-                        "exact_time", "--format", "csv")
+    code, out, _ = _run(
+        capsys, str(scenario), "--map", str(TURTLEBOT), "--planner", "exact_time", "--format", "csv"
+    )
     assert code == 0
     rows = list(csv.DictReader(io.StringIO(out)))
     assert len(rows) == len(result["trajectory"])
-    assert (float(rows[0]["world_x"]), float(rows[0]["world_y"])) == pytest.approx(
-        (-2.475, -0.325))
+    assert (float(rows[0]["world_x"]), float(rows[0]["world_y"])) == pytest.approx((-2.475, -0.325))
     assert (float(rows[-1]["world_x"]), float(rows[-1]["world_y"])) == pytest.approx(
-        (-10 + 240.5 * 0.05, -0.325))
+        (-10 + 240.5 * 0.05, -0.325)
+    )
 
 
-def test_unknown_cells_free_on_request(capsys: pytest.CaptureFixture[str],
-                                       tmp_path: Path) -> None:
+def test_unknown_cells_free_on_request(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     # [200, 100] is unknown (grey) in the TurtleBot3 map: a wall unless --unknown free.
     scenario = tmp_path / "tb3.json"
-    scenario.write_text(json.dumps({"grid": {"width": 1, "height": 1}, "start": [200, 100],
-                                    "goal": [201, 100]}), encoding="utf-8")
+    scenario.write_text(
+        json.dumps({"grid": {"width": 1, "height": 1}, "start": [200, 100], "goal": [201, 100]}),
+        encoding="utf-8",
+    )
     code, _, err = _run(capsys, str(scenario), "--map", str(TURTLEBOT))
     assert code == 2 and "START_OCCUPIED" in err
     result = _json(capsys, str(scenario), "--map", str(TURTLEBOT), "--unknown", "free")
@@ -76,25 +81,36 @@ def test_unknown_cells_free_on_request(capsys: pytest.CaptureFixture[str],
 
 
 def test_image_instead_of_yaml_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
-    code, _, err = _run(capsys, str(MAPS / "room.json"), "--map",
-                        str(TURTLEBOT.with_suffix(".pgm")))
+    code, _, err = _run(
+        capsys, str(MAPS / "room.json"), "--map", str(TURTLEBOT.with_suffix(".pgm"))
+    )
     assert code == 2 and "give the map's YAML" in err
 
 
 def test_sample_room_through_grid_ros_with_the_smoke_raster(
-        capsys: pytest.CaptureFixture[str]) -> None:
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     smoke = str(MAPS / "sample_smoke.asc")
-    quick = _json(capsys, str(MAPS / "room.json"), "--hazard", smoke, "--hazard-unit", "s",
-                  "--per-step", "1")
+    quick = _json(
+        capsys, str(MAPS / "room.json"), "--hazard", smoke, "--hazard-unit", "s", "--per-step", "1"
+    )
     assert quick["status"] == "reached" and quick["verified"]["collision_free"]
-    slow = _json(capsys, str(MAPS / "room.json"), "--hazard", smoke, "--hazard-unit", "s",
-                 "--per-step", "2")
+    slow = _json(
+        capsys, str(MAPS / "room.json"), "--hazard", smoke, "--hazard-unit", "s", "--per-step", "2"
+    )
     assert slow["status"] == "no_path"
 
 
 def _flatland(capsys: pytest.CaptureFixture[str], fire: Path, *extra: str) -> dict[str, Any]:
-    return _json(capsys, str(MAPS / "flatland-crossing.json"), "--hazard", str(fire),
-                 "--hazard-unit", "min", *extra)
+    return _json(
+        capsys,
+        str(MAPS / "flatland-crossing.json"),
+        "--hazard",
+        str(fire),
+        "--hazard-unit",
+        "min",
+        *extra,
+    )
 
 
 def test_crossing_the_flatland_ahead_of_the_fire(capsys: pytest.CaptureFixture[str]) -> None:
@@ -104,7 +120,8 @@ def test_crossing_the_flatland_ahead_of_the_fire(capsys: pytest.CaptureFixture[s
 
 
 def test_flatland_fire_side_matters_so_rows_are_not_flipped(
-        capsys: pytest.CaptureFixture[str]) -> None:
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     # The robot crosses row 60, south of the ignition (row 44). Wind from the north drives the
     # fire onto its row and forces a detour; wind from the south leaves the straight line open.
     south = _flatland(capsys, FIRE_FROM_NORTH, "--per-step", "2", "--planner", "exact_time")
@@ -116,21 +133,33 @@ def test_flatland_fire_side_matters_so_rows_are_not_flipped(
 
 def test_per_step_with_its_own_unit_is_converted(capsys: pytest.CaptureFixture[str]) -> None:
     minutes = _flatland(capsys, FIRE_FROM_NORTH, "--per-step", "2", "--planner", "exact_time")
-    seconds = _flatland(capsys, FIRE_FROM_NORTH, "--per-step", "120s", "--planner",
-                        "exact_time")
+    seconds = _flatland(capsys, FIRE_FROM_NORTH, "--per-step", "120s", "--planner", "exact_time")
     assert seconds["trajectory"] == minutes["trajectory"]
-    args = argparse.Namespace(hazard=["x.asc"], hazard_unit="h", per_step="30min",
-                              hazard_offset=None)
+    args = argparse.Namespace(
+        hazard=["x.asc"], hazard_unit="h", per_step="30min", hazard_offset=None
+    )
     options = hazard_options(args)
     assert options.per_step == 0.5 and options.step_seconds == 1800.0
 
 
-def test_ros_path_stamps_follow_the_hazard_time_base(capsys: pytest.CaptureFixture[str],
-                                                     tmp_path: Path) -> None:
+def test_ros_path_stamps_follow_the_hazard_time_base(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "path.json"
-    code, text, _ = _run(capsys, str(MAPS / "flatland-crossing.json"), "--hazard",
-                         str(FIRE_FROM_NORTH), "--hazard-unit", "min", "--per-step", "0.5",
-                         "--format", "ros-path", "-o", str(out))
+    code, text, _ = _run(
+        capsys,
+        str(MAPS / "flatland-crossing.json"),
+        "--hazard",
+        str(FIRE_FROM_NORTH),
+        "--hazard-unit",
+        "min",
+        "--per-step",
+        "0.5",
+        "--format",
+        "ros-path",
+        "-o",
+        str(out),
+    )
     assert code == 0
     assert out.read_text(encoding="utf-8") == text
     path = json.loads(text)
@@ -140,9 +169,20 @@ def test_ros_path_stamps_follow_the_hazard_time_base(capsys: pytest.CaptureFixtu
     # cell [2, 60] of the 30 m grid whose lower-left corner is (20000, 20000)
     assert (first["x"], first["y"]) == pytest.approx((20000 + 2.5 * 30, 20000 + 39.5 * 30))
     # an explicit --step-seconds wins
-    code, text, _ = _run(capsys, str(MAPS / "flatland-crossing.json"), "--hazard",
-                         str(FIRE_FROM_NORTH), "--hazard-unit", "min", "--per-step", "0.5",
-                         "--format", "geojson", "--step-seconds", "10")
+    code, text, _ = _run(
+        capsys,
+        str(MAPS / "flatland-crossing.json"),
+        "--hazard",
+        str(FIRE_FROM_NORTH),
+        "--hazard-unit",
+        "min",
+        "--per-step",
+        "0.5",
+        "--format",
+        "geojson",
+        "--step-seconds",
+        "10",
+    )
     times = json.loads(text)["properties"]["coordinateProperties"]["times"]
     assert times[:3] == [0.0, 10.0, 20.0]
 
@@ -157,23 +197,27 @@ def test_ros_path_stamps_follow_the_hazard_time_base(capsys: pytest.CaptureFixtu
         (["--hazard-offset=-1,0"], ">= 0"),
     ],
 )
-def test_bad_hazard_flags_are_one_line_errors(capsys: pytest.CaptureFixture[str],
-                                              argv: list[str], message: str) -> None:
-    code, out, err = _run(capsys, str(MAPS / "flatland-crossing.json"), "--hazard",
-                          str(FIRE_FROM_NORTH), *argv)
+def test_bad_hazard_flags_are_one_line_errors(
+    capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    code, out, err = _run(
+        capsys, str(MAPS / "flatland-crossing.json"), "--hazard", str(FIRE_FROM_NORTH), *argv
+    )
     assert code == 2 and out == ""
     assert message in err and "Traceback" not in err
 
 
 def test_raster_of_another_size_is_an_error_not_a_resampling(
-        capsys: pytest.CaptureFixture[str]) -> None:
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     code, _, err = _run(capsys, str(MAPS / "room.json"), "--hazard", str(FIRE_FROM_NORTH))
     assert code == 2
     assert "100 x 100 cells but the map is 40 x 24" in err and "--hazard-offset" in err
 
 
-def test_raster_cell_size_must_match_the_map_resolution(capsys: pytest.CaptureFixture[str],
-                                                        tmp_path: Path) -> None:
+def test_raster_cell_size_must_match_the_map_resolution(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     fire = read_esri_ascii(FIRE_FROM_NORTH)
     coarse = tmp_path / "coarse.asc"
     write_esri_ascii(coarse, Raster(values=fire.values, cellsize=60.0))
@@ -184,8 +228,9 @@ def test_raster_cell_size_must_match_the_map_resolution(capsys: pytest.CaptureFi
 def test_offset_places_a_smaller_raster(tmp_path: Path) -> None:
     smoke = read_esri_ascii(MAPS / "sample_smoke.asc")
     data = {"grid": {"width": 50, "height": 30}, "start": [0, 0], "goal": [49, 29]}
-    args = argparse.Namespace(hazard=[str(MAPS / "sample_smoke.asc")], hazard_unit="s",
-                              per_step="1", hazard_offset="5,3")
+    args = argparse.Namespace(
+        hazard=[str(MAPS / "sample_smoke.asc")], hazard_unit="s", per_step="1", hazard_offset="5,3"
+    )
     placed = inline_hazards(data, hazard_options(args))["hazards"][0]
     arrival = placed["arrival"]
     assert len(arrival) == 30 and all(len(row) == 50 for row in arrival)
@@ -211,15 +256,18 @@ def test_grid_ros_is_read_relative_to_the_scenario() -> None:
 
 def test_movingai_map_still_works(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     scenario = tmp_path / "s.json"
-    scenario.write_text(json.dumps({"grid": {"width": 1, "height": 1}, "start": [1, 1],
-                                    "goal": [14, 14]}), encoding="utf-8")
+    scenario.write_text(
+        json.dumps({"grid": {"width": 1, "height": 1}, "start": [1, 1], "goal": [14, 14]}),
+        encoding="utf-8",
+    )
     movingai = SHARED / "movingai" / "empty-16-16.map"
     result = _json(capsys, str(scenario), "--map", str(movingai))
     assert result["status"] == "reached"
 
 
-def test_geotiff_hazard_from_the_command_line(capsys: pytest.CaptureFixture[str],
-                                              tmp_path: Path) -> None:
+def test_geotiff_hazard_from_the_command_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     pytest.importorskip("rasterio")
     from caplan.geotiff import write_geotiff
 
@@ -227,8 +275,18 @@ def test_geotiff_hazard_from_the_command_line(capsys: pytest.CaptureFixture[str]
     seconds = Raster(values=fire.values * 60.0, xll=fire.xll, yll=fire.yll, cellsize=30.0)
     tif = tmp_path / "fire.tif"
     write_geotiff(tif, seconds)
-    from_tif = _json(capsys, str(MAPS / "flatland-crossing.json"), "--hazard", str(tif),
-                     "--hazard-unit", "s", "--per-step", "2min", "--planner", "exact_time")
+    from_tif = _json(
+        capsys,
+        str(MAPS / "flatland-crossing.json"),
+        "--hazard",
+        str(tif),
+        "--hazard-unit",
+        "s",
+        "--per-step",
+        "2min",
+        "--planner",
+        "exact_time",
+    )
     from_asc = _flatland(capsys, FIRE_FROM_NORTH, "--per-step", "2", "--planner", "exact_time")
     assert from_tif["trajectory"] == from_asc["trajectory"]
 
@@ -236,10 +294,10 @@ def test_geotiff_hazard_from_the_command_line(capsys: pytest.CaptureFixture[str]
 def test_hazard_field_matches_the_raster(tmp_path: Path) -> None:
     from caplan import prepare
 
-    args = argparse.Namespace(hazard=[str(FIRE_FROM_NORTH)], hazard_unit="min",
-                              per_step="0.5", hazard_offset=None)
-    data = inline_hazards(read_scenario_file(MAPS / "flatland-crossing.json"),
-                          hazard_options(args))
+    args = argparse.Namespace(
+        hazard=[str(FIRE_FROM_NORTH)], hazard_unit="min", per_step="0.5", hazard_offset=None
+    )
+    data = inline_hazards(read_scenario_file(MAPS / "flatland-crossing.json"), hazard_options(args))
     world = prepare(data)
     values = read_esri_ascii(FIRE_FROM_NORTH).values
     burned = ~np.isnan(values)
@@ -252,8 +310,20 @@ def test_predict_takes_the_same_hazard_flags(capsys: pytest.CaptureFixture[str])
     scenario = REPO / "examples" / "maps" / "flatland-crossing.json"
     arrival = read_esri_ascii(FIRE_FROM_NORTH).values
     for t in (60, 200):
-        code = main(["predict", str(scenario), "--at", str(t), "--hazard", str(FIRE_FROM_NORTH),
-                     "--hazard-unit", "min", "--per-step", "2"])
+        code = main(
+            [
+                "predict",
+                str(scenario),
+                "--at",
+                str(t),
+                "--hazard",
+                str(FIRE_FROM_NORTH),
+                "--hazard-unit",
+                "min",
+                "--per-step",
+                "2",
+            ]
+        )
         out, err = capsys.readouterr()
         assert code == 0, err
         rows = json.loads(out)["occupied"]

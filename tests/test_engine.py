@@ -61,8 +61,15 @@ def test_open_grid_straight_run(planner: str) -> None:
     assert_intervals_add_up(res)
     dumped = res.model_dump(mode="json")
     assert dumped["trajectory"][0] == [0, 1] and dumped["status"] == "reached"
-    assert set(dumped) >= {"status", "arrival_time", "path_length", "trajectory", "intervals",
-                           "verified", "stats"}
+    assert set(dumped) >= {
+        "status",
+        "arrival_time",
+        "path_length",
+        "trajectory",
+        "intervals",
+        "verified",
+        "stats",
+    }
 
 
 WALLED_IN = {
@@ -93,8 +100,13 @@ def test_no_path_keeps_the_trajectory_so_far(planner: str) -> None:
         "grid": {"walls": ["...........@...", "...........@...", "..............."]},
         "start": [0, 2],
         "goal": [14, 0],
-        "events": [{"at": 3, "type": "add_obstacle",
-                    "obstacle": {"cells": [[11, 2]], "rate": 1, "max_extent": 0}}],
+        "events": [
+            {
+                "at": 3,
+                "type": "add_obstacle",
+                "obstacle": {"cells": [[11, 2]], "rate": 1, "max_extent": 0},
+            }
+        ],
     }
     res = run(sc, planner)
     assert res.status == "no_path", res
@@ -119,9 +131,18 @@ def test_time_limit(planner: str) -> None:
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_surprise_on_the_robot_is_a_collision(planner: str) -> None:
-    sc = {"grid": open_grid(8, 1), "start": [0, 0], "goal": [7, 0],
-          "events": [{"at": 3, "type": "add_obstacle",
-                      "obstacle": {"id": "gas", "cells": [[3, 0]], "rate": 0.5}}]}
+    sc = {
+        "grid": open_grid(8, 1),
+        "start": [0, 0],
+        "goal": [7, 0],
+        "events": [
+            {
+                "at": 3,
+                "type": "add_obstacle",
+                "obstacle": {"id": "gas", "cells": [[3, 0]], "rate": 0.5},
+            }
+        ],
+    }
     res = run(sc, planner)
     assert res.status == "collision" and res.arrival_time is None
     assert res.trajectory == [(0, 0), (1, 0), (2, 0), (3, 0)]
@@ -133,9 +154,12 @@ def test_surprise_on_the_robot_is_a_collision(planner: str) -> None:
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_surprise_at_t0_on_the_start_is_a_collision(planner: str) -> None:
-    sc = {"grid": open_grid(5, 1), "start": [0, 0], "goal": [4, 0],
-          "events": [{"at": 0, "type": "add_obstacle",
-                      "obstacle": {"cells": [[0, 0]], "rate": 0.1}}]}
+    sc = {
+        "grid": open_grid(5, 1),
+        "start": [0, 0],
+        "goal": [4, 0],
+        "events": [{"at": 0, "type": "add_obstacle", "obstacle": {"cells": [[0, 0]], "rate": 0.1}}],
+    }
     res = run(sc, planner)
     assert res.status == "collision" and res.trajectory == [(0, 0)]
     hit = res.verified.first_collision
@@ -145,9 +169,12 @@ def test_surprise_at_t0_on_the_start_is_a_collision(planner: str) -> None:
 
 
 def test_surprise_on_a_cut_corner_is_a_collision() -> None:
-    sc = {"grid": open_grid(4, 4), "start": [0, 0], "goal": [3, 3],
-          "events": [{"at": 1, "type": "add_obstacle",
-                      "obstacle": {"cells": [[1, 0]], "rate": 0.1}}]}
+    sc = {
+        "grid": open_grid(4, 4),
+        "start": [0, 0],
+        "goal": [3, 3],
+        "events": [{"at": 1, "type": "add_obstacle", "obstacle": {"cells": [[1, 0]], "rate": 0.1}}],
+    }
     res = run(sc, "exact_time")
     assert res.trajectory[:2] == [(0, 0), (1, 1)]
     assert res.status == "collision"
@@ -167,8 +194,13 @@ def test_added_obstacle_is_learnt_at_its_time(planner: str) -> None:
     sc = {"grid": open_grid(12, 3), "start": [0, 1], "goal": [11, 1]}
     calm = run(sc, planner)
     assert calm.trajectory == [(x, 1) for x in range(12)]
-    sc["events"] = [{"at": 2, "type": "add_obstacle",
-                     "obstacle": {"id": "wall", "cells": [[6, 1]], "rate": 1, "max_extent": 0}}]
+    sc["events"] = [
+        {
+            "at": 2,
+            "type": "add_obstacle",
+            "obstacle": {"id": "wall", "cells": [[6, 1]], "rate": 1, "max_extent": 0},
+        }
+    ]
     res = run(sc, planner)
     assert res.status == "reached" and res.verified.collision_free
     assert res.trajectory[:3] == calm.trajectory[:3]  # nothing known of it before t = 2
@@ -187,8 +219,12 @@ def test_added_obstacle_is_learnt_at_its_time(planner: str) -> None:
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_move_goal(planner: str) -> None:
-    sc = {"grid": open_grid(10, 10), "start": [0, 0], "goal": [9, 0],
-          "events": [{"at": 3, "type": "move_goal", "goal": [3, 9]}]}
+    sc = {
+        "grid": open_grid(10, 10),
+        "start": [0, 0],
+        "goal": [9, 0],
+        "events": [{"at": 3, "type": "move_goal", "goal": [3, 9]}],
+    }
     res = run(sc, planner)
     assert res.status == "reached"
     assert res.trajectory[3] == (3, 0)
@@ -198,8 +234,12 @@ def test_move_goal(planner: str) -> None:
 
 
 def test_goal_moved_onto_the_robot_is_reached_at_once() -> None:
-    sc = {"grid": open_grid(10, 1), "start": [0, 0], "goal": [9, 0],
-          "events": [{"at": 4, "type": "move_goal", "goal": [4, 0]}]}
+    sc = {
+        "grid": open_grid(10, 1),
+        "start": [0, 0],
+        "goal": [9, 0],
+        "events": [{"at": 4, "type": "move_goal", "goal": [4, 0]}],
+    }
     for planner in PLANNERS:
         res = run(sc, planner)
         assert res.status == "reached" and res.arrival_time == 4 and res.trajectory[-1] == (4, 0)
@@ -207,15 +247,23 @@ def test_goal_moved_onto_the_robot_is_reached_at_once() -> None:
 
 def test_passing_a_later_goal_early_does_not_count() -> None:
     # The robot crosses (2, 0) at t = 2; that cell becomes the goal at t = 5, so it turns back.
-    sc = {"grid": open_grid(10, 1), "start": [0, 0], "goal": [9, 0],
-          "events": [{"at": 5, "type": "move_goal", "goal": [2, 0]}]}
+    sc = {
+        "grid": open_grid(10, 1),
+        "start": [0, 0],
+        "goal": [9, 0],
+        "events": [{"at": 5, "type": "move_goal", "goal": [2, 0]}],
+    }
     res = run(sc, "exact_time")
     assert res.status == "reached" and res.arrival_time == 8 and res.trajectory[-1] == (2, 0)
 
 
 def test_known_obstacle_appearing_later_is_avoided_in_advance() -> None:
-    sc = {"grid": open_grid(9, 3), "start": [0, 1], "goal": [8, 1],
-          "obstacles": [{"cells": [[5, 0], [5, 1], [5, 2]], "rate": 0.5, "appears_at": 4}]}
+    sc = {
+        "grid": open_grid(9, 3),
+        "start": [0, 1],
+        "goal": [8, 1],
+        "obstacles": [{"cells": [[5, 0], [5, 1], [5, 2]], "rate": 0.5, "appears_at": 4}],
+    }
     for planner in ("exact_time", "exact_length"):
         res = run(sc, planner)
         # Row x = 5 closes at t = 4 for good: the robot must pass it by t = 3. It cannot
@@ -232,8 +280,12 @@ def test_known_obstacle_appearing_later_is_avoided_in_advance() -> None:
 
 
 def test_fixed_step_policy_replans_every_k_steps() -> None:
-    sc = {"grid": open_grid(20, 9), "start": [0, 8], "goal": [19, 8],
-          "obstacles": [{"cells": [[10, 0]], "rate": 0.2}]}
+    sc = {
+        "grid": open_grid(20, 9),
+        "start": [0, 8],
+        "goal": [19, 8],
+        "obstacles": [{"cells": [[10, 0]], "rate": 0.2}],
+    }
     res = run(sc, "adaptive", step_policy={"name": "fixed", "steps": 4})
     assert res.status == "reached"
     for iv in res.intervals:
@@ -245,8 +297,13 @@ def test_fixed_step_policy_replans_every_k_steps() -> None:
 
 
 def test_fixed_step_policy_is_cut_by_max_time_and_events() -> None:
-    sc = {"grid": open_grid(30, 1), "start": [0, 0], "goal": [29, 0], "limits": {"max_time": 10},
-          "events": [{"at": 3, "type": "move_goal", "goal": [29, 0]}]}
+    sc = {
+        "grid": open_grid(30, 1),
+        "start": [0, 0],
+        "goal": [29, 0],
+        "limits": {"max_time": 10},
+        "events": [{"at": 3, "type": "move_goal", "goal": [29, 0]}],
+    }
     res = run(sc, "adaptive", step_policy={"name": "fixed", "steps": 7})
     assert res.status == "time_limit"
     assert [iv.start_time for iv in res.intervals] == [0, 3]
@@ -256,8 +313,12 @@ def test_fixed_step_policy_is_cut_by_max_time_and_events() -> None:
 
 def test_adaptive_predicts_at_the_horizon() -> None:
     # Every planned cell is free at the interval's horizon (the map predicted at t + Ts).
-    sc = {"grid": open_grid(25, 12), "start": [0, 6], "goal": [24, 6],
-          "obstacles": [{"cells": [[8, 3]], "rate": 0.15}, {"cells": [[16, 9]], "rate": 0.1}]}
+    sc = {
+        "grid": open_grid(25, 12),
+        "start": [0, 6],
+        "goal": [24, 6],
+        "obstacles": [{"cells": [[8, 3]], "rate": 0.15}, {"cells": [[16, 9]], "rate": 0.1}],
+    }
     res = run(sc, "adaptive")
     assert res.status == "reached"
     for iv in res.intervals:
@@ -274,10 +335,16 @@ def first(res: Result) -> Interval:
 def test_paper_policy_ignores_pairs_whose_segment_misses_the_path() -> None:
     # The robot's path is row 4 from x = 0 to x = 10. B (below) and C (above) are joined by a
     # segment through the path; A lies beyond the goal and its segments to B and C miss it.
-    sc = {"grid": open_grid(20, 9), "start": [0, 4], "goal": [10, 4],
-          "obstacles": [{"id": "A", "cells": [[15, 2]], "rate": 0.1},
-                        {"id": "B", "cells": [[5, 8]], "rate": 0.1},
-                        {"id": "C", "cells": [[5, 0]], "rate": 0.1}]}
+    sc = {
+        "grid": open_grid(20, 9),
+        "start": [0, 4],
+        "goal": [10, 4],
+        "obstacles": [
+            {"id": "A", "cells": [[15, 2]], "rate": 0.1},
+            {"id": "B", "cells": [[5, 8]], "rate": 0.1},
+            {"id": "C", "cells": [[5, 0]], "rate": 0.1},
+        ],
+    }
     res = run(sc, "adaptive")
     assert res.status == "reached"
     assert sorted(first(res).obstacles_considered) == ["B", "C"]
@@ -291,10 +358,16 @@ def test_paper_policy_drops_a_swallowed_obstacle() -> None:
     # "big" is a 5x5 block at rate 0.1; "small", slower, sits inside it and is dropped. "far",
     # across the robot's path (row 10), makes the pairs with it cross that path.
     block = [[x, y] for x in range(22, 27) for y in range(2, 7)]
-    sc = {"grid": open_grid(30, 16), "start": [0, 10], "goal": [29, 10],
-          "obstacles": [{"id": "big", "cells": block, "rate": 0.1},
-                        {"id": "small", "cells": [[24, 4]], "rate": 0.05},
-                        {"id": "far", "cells": [[24, 15]], "rate": 0.05}]}
+    sc = {
+        "grid": open_grid(30, 16),
+        "start": [0, 10],
+        "goal": [29, 10],
+        "obstacles": [
+            {"id": "big", "cells": block, "rate": 0.1},
+            {"id": "small", "cells": [[24, 4]], "rate": 0.05},
+            {"id": "far", "cells": [[24, 15]], "rate": 0.05},
+        ],
+    }
     res = run(sc, "adaptive")
     assert res.status == "reached"
     assert first(res).plan == [(x, 10) for x in range(30)]
@@ -307,8 +380,12 @@ def test_paper_policy_drops_a_swallowed_obstacle() -> None:
 def test_paper_policy_step_is_half_the_gap_over_the_rate() -> None:
     # One obstacle 10 cells from the robot at rate 0.5: Vr = (10 / 2) / 0.5 = 10, less than the
     # 20 steps the goal is away, so Ts = 10 (distance / rate, not distance * rate).
-    sc = {"grid": open_grid(41, 21), "start": [0, 10], "goal": [20, 10],
-          "obstacles": [{"id": "o", "cells": [[0, 0]], "rate": 0.5}]}
+    sc = {
+        "grid": open_grid(41, 21),
+        "start": [0, 10],
+        "goal": [20, 10],
+        "obstacles": [{"id": "o", "cells": [[0, 0]], "rate": 0.5}],
+    }
     res = run(sc, "adaptive")
     assert first(res).step == 10 and first(res).obstacles_considered == ["o"]
     # Nothing near: Ts is bounded by the moves to the goal.

@@ -32,8 +32,12 @@ def farsite() -> Path:
 def test_flatland_grid_reads_as_farsite_wrote_it(farsite: Path) -> None:
     raster = read_esri_ascii(farsite / WIND_FROM_NORTH)
     assert raster.shape == (100, 100)
-    assert (raster.xll, raster.yll, raster.cellsize, raster.nodata) == (20000.0, 20000.0, 30.0,
-                                                                       -9999.0)
+    assert (raster.xll, raster.yll, raster.cellsize, raster.nodata) == (
+        20000.0,
+        20000.0,
+        30.0,
+        -9999.0,
+    )
     burned = ~np.isnan(raster.values)
     assert int(burned.sum()) == 3137
     assert np.nanmin(raster.values) == 0.0
@@ -79,9 +83,7 @@ NODATA_value -1
 def test_farsite_style_header_lower_case_nodata_and_wrapped_rows() -> None:
     raster = parse_esri_ascii(FARSITE_STYLE)
     nan = np.nan
-    expected = np.array([[0, 1.5, 2, 3, nan],
-                         [nan, nan, 7.25, 8, 9],
-                         [10, 11, 12.5, nan, nan]])
+    expected = np.array([[0, 1.5, 2, 3, nan], [nan, nan, 7.25, 8, 9], [10, 11, 12.5, nan, nan]])
     assert raster.shape == (3, 5)
     np.testing.assert_array_equal(raster.values, expected)
     assert raster.nodata == -1.0
@@ -103,14 +105,17 @@ def test_header_in_any_case_and_order_default_nodata() -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nbands 3\n1 2\n",
-         "unknown header keyword 'bands'"),
-        ("ncols 2\nnrows 1\nxllcorner 0\nxllcenter 0\nyllcorner 0\ncellsize 1\n1 2\n",
-         "not both"),
+        (
+            "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nbands 3\n1 2\n",
+            "unknown header keyword 'bands'",
+        ),
+        ("ncols 2\nnrows 1\nxllcorner 0\nxllcenter 0\nyllcorner 0\ncellsize 1\n1 2\n", "not both"),
         ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\n1 2\n", "no CELLSIZE"),
         ("ncols 2.5\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n", "whole numbers"),
-        ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x2\n",
-         r"'x2' \(row 0, column 1\)"),
+        (
+            "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x2\n",
+            r"'x2' \(row 0, column 1\)",
+        ),
         ("ncols 2\nnrows 1\nyllcorner 0\ncellsize 1\n1 2\n", "no XLLCORNER or XLLCENTER"),
         ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 inf\n", "infinite"),
     ],
@@ -128,12 +133,17 @@ def test_write_then_read_gives_the_same_values() -> None:
     for per_line in (None, 4):
         back = parse_esri_ascii(format_esri_ascii(raster, per_line=per_line))
         np.testing.assert_array_equal(back.values, values)
-        assert (back.xll, back.yll, back.cellsize, back.nodata) == (-8363.0, -11743.5, 30.0,
-                                                                   -9999.0)
+        assert (back.xll, back.yll, back.cellsize, back.nodata) == (
+            -8363.0,
+            -11743.5,
+            30.0,
+            -9999.0,
+        )
 
 
-def test_farsite_grid_round_trip_gives_the_same_occupancy_field(farsite: Path,
-                                                               tmp_path: Path) -> None:
+def test_farsite_grid_round_trip_gives_the_same_occupancy_field(
+    farsite: Path, tmp_path: Path
+) -> None:
     raster = read_esri_ascii(farsite / WIND_FROM_NORTH)
     copy = tmp_path / "copy.asc"
     copy.write_text(format_esri_ascii(raster, per_line=7), encoding="ascii")
@@ -141,9 +151,14 @@ def test_farsite_grid_round_trip_gives_the_same_occupancy_field(farsite: Path,
     np.testing.assert_array_equal(again.values, raster.values)
 
     def field_of(r: Raster) -> np.ndarray:
-        world = prepare({"grid": {"width": 100, "height": 100}, "start": [2, 90],
-                         "goal": [97, 90],
-                         "hazards": [{"arrival": r.arrival_rows(), "per_step": 0.5}]})
+        world = prepare(
+            {
+                "grid": {"width": 100, "height": 100},
+                "start": [2, 90],
+                "goal": [97, 90],
+                "hazards": [{"arrival": r.arrival_rows(), "per_step": 0.5}],
+            }
+        )
         assert world.hazard_field is not None
         return world.hazard_field
 
@@ -165,8 +180,9 @@ def test_geotiff_round_trip(farsite: Path, tmp_path: Path) -> None:
     assert (back.xll, back.yll, back.cellsize) == (raster.xll, raster.yll, raster.cellsize)
 
 
-def test_geotiff_without_rasterio_says_how_to_install(monkeypatch: pytest.MonkeyPatch,
-                                                      tmp_path: Path) -> None:
+def test_geotiff_without_rasterio_says_how_to_install(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
     from caplan.geotiff import read_geotiff
 
     monkeypatch.setitem(sys.modules, "rasterio", None)  # import rasterio now fails
@@ -188,12 +204,26 @@ _finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infini
 def test_any_raster_survives_format_then_parse(
     rows: int, cols: int, data: st.DataObject, per_line: int | None, nodata: float
 ) -> None:
-    cells = data.draw(st.lists(st.one_of(st.none(), _finite.filter(lambda v: v != nodata)),
-                               min_size=rows * cols, max_size=rows * cols))
+    cells = data.draw(
+        st.lists(
+            st.one_of(st.none(), _finite.filter(lambda v: v != nodata)),
+            min_size=rows * cols,
+            max_size=rows * cols,
+        )
+    )
     values = np.array([np.nan if v is None else v for v in cells]).reshape(rows, cols)
-    raster = Raster(values=values, xll=data.draw(_finite), yll=data.draw(_finite),
-                    cellsize=data.draw(st.floats(1e-3, 1e3)), nodata=nodata)
+    raster = Raster(
+        values=values,
+        xll=data.draw(_finite),
+        yll=data.draw(_finite),
+        cellsize=data.draw(st.floats(1e-3, 1e3)),
+        nodata=nodata,
+    )
     back = parse_esri_ascii(format_esri_ascii(raster, per_line=per_line))
     np.testing.assert_array_equal(back.values, values)
     assert (back.xll, back.yll, back.cellsize, back.nodata) == (
-        raster.xll, raster.yll, raster.cellsize, nodata)
+        raster.xll,
+        raster.yll,
+        raster.cellsize,
+        nodata,
+    )

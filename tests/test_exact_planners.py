@@ -53,8 +53,11 @@ def cells(width: int, height: int) -> st.SearchStrategy[tuple[int, int]]:
 def obstacle(draw: st.DrawFn, width: int, height: int) -> dict[str, Any]:
     seed = draw(st.lists(cells(width, height), min_size=1, max_size=2, unique=True))
     # Slower than the field tests' rates, so that most small grids keep a way through.
-    rate = draw(st.one_of(st.integers(5, 120).map(lambda n: n / 100),
-                          st.integers(1, 12).map(lambda n: n / 10)))
+    rate = draw(
+        st.one_of(
+            st.integers(5, 120).map(lambda n: n / 100), st.integers(1, 12).map(lambda n: n / 10)
+        )
+    )
     ob: dict[str, Any] = {"cells": [list(c) for c in seed], "rate": rate}
     if draw(st.booleans()):
         ob["neighborhood"] = draw(neighborhoods())
@@ -73,17 +76,20 @@ def robots(draw: st.DrawFn) -> dict[str, Any]:
     rng = draw(st.sampled_from([1, 1, 1, 2]))
     hood: Any = name if rng == 1 else {"name": name, "range": rng}
     if name == "custom":  # any moves, asymmetric ones too (a knight, a one-way robot)
-        offsets = draw(st.lists(
-            st.tuples(st.integers(-2, 2), st.integers(-2, 2)).filter(lambda o: o != (0, 0)),
-            min_size=2, max_size=8, unique=True))
+        offsets = draw(
+            st.lists(
+                st.tuples(st.integers(-2, 2), st.integers(-2, 2)).filter(lambda o: o != (0, 0)),
+                min_size=2,
+                max_size=8,
+                unique=True,
+            )
+        )
         hood = {"name": "custom", "offsets": [list(o) for o in offsets]}
     return {"neighborhood": hood, "corner_cutting": draw(st.booleans())}
 
 
 @st.composite
-def scenarios(
-    draw: st.DrawFn, *, events: bool = False, hazard: bool = False
-) -> dict[str, Any]:
+def scenarios(draw: st.DrawFn, *, events: bool = False, hazard: bool = False) -> dict[str, Any]:
     grid = draw(grids(max_side=9, min_side=4))
     width, height = grid_shape(grid)
     sc: dict[str, Any] = {
@@ -106,11 +112,13 @@ def scenarios(
         for _ in range(draw(st.integers(1, 3))):
             at = draw(st.integers(0, min(12, max_time)))
             if draw(st.integers(0, 3)) > 0:
-                evs.append({"at": at, "type": "add_obstacle",
-                            "obstacle": draw(obstacle(width, height))})
+                evs.append(
+                    {"at": at, "type": "add_obstacle", "obstacle": draw(obstacle(width, height))}
+                )
             else:
-                evs.append({"at": at, "type": "move_goal",
-                            "goal": list(draw(st.sampled_from(free)))})
+                evs.append(
+                    {"at": at, "type": "move_goal", "goal": list(draw(st.sampled_from(free)))}
+                )
         for ev in evs:
             ev.get("obstacle", {}).pop("appears_at", None)
         sc["events"] = evs
@@ -221,7 +229,9 @@ def test_exact_length_is_the_least_length(sc: dict[str, Any], data: st.DataObjec
     else:
         assert res.status == "reached", (res.status, best)
         assert math.isclose(res.path_length, best[0], rel_tol=1e-9, abs_tol=1e-12), (
-            res.path_length, best)
+            res.path_length,
+            best,
+        )
         assert_safe(sc, res)
         goal_reached_first_time(sc, res)
 
@@ -293,8 +303,7 @@ def test_a_surprise_landing_on_the_robot_is_a_collision(
         (px, py), (x, y) = calm.trajectory[at - 1], where
         if abs(x - px) == 1 and abs(y - py) == 1 and data.draw(st.booleans()):
             where, side = (x, py), True  # hit the corner the robot cuts past instead
-    surprise = {"at": at, "type": "add_obstacle",
-                "obstacle": {"cells": [list(where)], "rate": 0.5}}
+    surprise = {"at": at, "type": "add_obstacle", "obstacle": {"cells": [list(where)], "rate": 0.5}}
     res = plan({**sc, "events": [surprise]}, spec)
     assert res.status == "collision", (res.status, calm.trajectory, at, side)
     assert res.trajectory == calm.trajectory[: at + 1]
@@ -305,8 +314,9 @@ def test_a_surprise_landing_on_the_robot_is_a_collision(
 
 
 @cases(250)
-@given(scenarios(events=True, hazard=True), st.sampled_from(["exact_time", "exact_length"]),
-       st.data())
+@given(
+    scenarios(events=True, hazard=True), st.sampled_from(["exact_time", "exact_length"]), st.data()
+)
 def test_exact_planners_replan_optimally_at_events(
     sc: dict[str, Any], name: str, data: st.DataObject
 ) -> None:

@@ -23,21 +23,28 @@ TB3 = Georef(height=384, resolution=0.05, origin=(-10.0, -10.0, 0.0))
 
 def _result(traj: list[list[int]]) -> dict[str, Any]:
     return {
-        "status": "reached", "arrival_time": len(traj) - 1, "path_length": 0.0,
-        "trajectory": traj, "intervals": [],
+        "status": "reached",
+        "arrival_time": len(traj) - 1,
+        "path_length": 0.0,
+        "trajectory": traj,
+        "intervals": [],
         "verified": {"collision_free": True, "first_collision": None},
-        "stats": {"planning_ms": 0.0, "expanded": 0, "replans": 0}, "planner": "exact_time",
+        "stats": {"planning_ms": 0.0, "expanded": 0, "replans": 0},
+        "planner": "exact_time",
     }
 
 
 def test_formats_and_media_types() -> None:
-    assert FORMATS == {"json": "application/json", "csv": "text/csv",
-                       "geojson": "application/geo+json", "ros-path": "application/json"}
+    assert FORMATS == {
+        "json": "application/json",
+        "csv": "text/csv",
+        "geojson": "application/geo+json",
+        "ros-path": "application/json",
+    }
 
 
 def test_json_is_the_result_itself() -> None:
-    result = plan({"grid": {"walls": ["....", ".@..", "...."]}, "start": [0, 0],
-                   "goal": [3, 2]})
+    result = plan({"grid": {"walls": ["....", ".@..", "...."]}, "start": [0, 0], "goal": [3, 2]})
     assert json.loads(export_result(result, "json")) == result.model_dump(mode="json")
 
 
@@ -47,8 +54,11 @@ def test_csv_in_cells_without_a_frame() -> None:
 
 
 def test_csv_world_columns_at_cell_centres_y_from_the_south() -> None:
-    rows = list(csv.DictReader(io.StringIO(
-        export_result(_result([[150, 190], [0, 0], [383, 383]]), "csv", georef=TB3))))
+    rows = list(
+        csv.DictReader(
+            io.StringIO(export_result(_result([[150, 190], [0, 0], [383, 383]]), "csv", georef=TB3))
+        )
+    )
     assert list(rows[0]) == ["t", "x", "y", "world_x", "world_y"]
     # x = -10 + (150 + 0.5) * 0.05; y = -10 + (384 - 1 - 190 + 0.5) * 0.05
     assert float(rows[0]["world_x"]) == pytest.approx(-2.475)
@@ -66,8 +76,11 @@ def test_csv_of_an_ungeoreferenced_grid_has_cells_only() -> None:
 
 
 def test_geojson_linestring_with_times_and_steps() -> None:
-    doc = json.loads(export_result(_result([[150, 190], [151, 190], [151, 189]]), "geojson",
-                                   georef=TB3, step_seconds=0.5))
+    doc = json.loads(
+        export_result(
+            _result([[150, 190], [151, 190], [151, 189]]), "geojson", georef=TB3, step_seconds=0.5
+        )
+    )
     assert doc["type"] == "Feature"
     assert doc["geometry"]["type"] == "LineString"
     coords = doc["geometry"]["coordinates"]
@@ -82,12 +95,12 @@ def test_geojson_linestring_with_times_and_steps() -> None:
 
 def test_geojson_times_as_iso_with_a_start_time_and_a_point_for_one_position() -> None:
     start = datetime(2026, 7, 1, 12, 0, tzinfo=UTC)
-    doc = json.loads(export_result(_result([[3, 4]]), "geojson", step_seconds=30,
-                                   start_time=start))
+    doc = json.loads(export_result(_result([[3, 4]]), "geojson", step_seconds=30, start_time=start))
     assert doc["geometry"] == {"type": "Point", "coordinates": [3, 4]}
     assert doc["properties"]["coordinateProperties"]["times"] == ["2026-07-01T12:00:00Z"]
-    two = json.loads(export_result(_result([[3, 4], [4, 4]]), "geojson", step_seconds=30,
-                                   start_time=start))
+    two = json.loads(
+        export_result(_result([[3, 4], [4, 4]]), "geojson", step_seconds=30, start_time=start)
+    )
     assert two["properties"]["coordinateProperties"]["times"][1] == "2026-07-01T12:00:30Z"
 
 
@@ -98,22 +111,33 @@ def test_ros_path_poses_stamps_and_headings() -> None:
     poses = path["poses"]
     assert len(poses) == len(traj)
     assert [p["header"]["stamp"] for p in poses] == [
-        {"sec": 0, "nanosec": 0}, {"sec": 0, "nanosec": 500_000_000}, {"sec": 1, "nanosec": 0},
-        {"sec": 1, "nanosec": 500_000_000}, {"sec": 2, "nanosec": 0}]
+        {"sec": 0, "nanosec": 0},
+        {"sec": 0, "nanosec": 500_000_000},
+        {"sec": 1, "nanosec": 0},
+        {"sec": 1, "nanosec": 500_000_000},
+        {"sec": 2, "nanosec": 0},
+    ]
     assert all(p["header"]["frame_id"] == "map" for p in poses)
     first = poses[0]["pose"]["position"]
     assert (first["x"], first["y"], first["z"]) == pytest.approx((-9.475, 8.675, 0.0))
-    yaws = [2 * math.atan2(p["pose"]["orientation"]["z"], p["pose"]["orientation"]["w"])
-            for p in poses]
+    yaws = [
+        2 * math.atan2(p["pose"]["orientation"]["z"], p["pose"]["orientation"]["w"]) for p in poses
+    ]
     # the wait before the first move already faces east; moving up a row faces north
     assert yaws == pytest.approx([0.0, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])
 
 
 def test_ros_path_absolute_stamps_with_a_start_time() -> None:
     start = datetime(2026, 7, 1, 12, 0, tzinfo=UTC)
-    path = json.loads(export_result(_result([[0, 0], [1, 0]]), "ros-path",
-                                    georef=Georef(height=1), step_seconds=2.5,
-                                    start_time=start))
+    path = json.loads(
+        export_result(
+            _result([[0, 0], [1, 0]]),
+            "ros-path",
+            georef=Georef(height=1),
+            step_seconds=2.5,
+            start_time=start,
+        )
+    )
     epoch = int(start.timestamp())
     assert path["poses"][1]["header"]["stamp"] == {"sec": epoch + 2, "nanosec": 500_000_000}
 

@@ -27,6 +27,7 @@ def cases(n: int) -> settings:
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
     )
 
+
 # -- strategies ------------------------------------------------------------------------------------
 
 
@@ -158,7 +159,9 @@ def assert_field_matches(sc: dict[str, Any]) -> None:
         got = field <= t
         if not np.array_equal(ref, got):
             raise AssertionError(
-                f"t={t}: caplan\n" + "\n".join(_render(got)) + "\nautomaton\n"
+                f"t={t}: caplan\n"
+                + "\n".join(_render(got))
+                + "\nautomaton\n"
                 + "\n".join(_render(ref))
             )
 
@@ -180,8 +183,13 @@ def test_field_with_hazards_equals_automaton(sc: dict[str, Any]) -> None:
 def test_predict_equals_automaton(sc: dict[str, Any], t: int, data: st.DataObject) -> None:
     width, height = grid_shape(sc["grid"])
     if data.draw(st.booleans()):  # obstacles added by events exist from their event on
-        sc["events"] = [{"at": data.draw(st.integers(0, 10)), "type": "add_obstacle",
-                         "obstacle": data.draw(obstacles(width, height))}]
+        sc["events"] = [
+            {
+                "at": data.draw(st.integers(0, 10)),
+                "type": "add_obstacle",
+                "obstacle": data.draw(obstacles(width, height)),
+            }
+        ]
         sc["events"][0]["obstacle"].pop("appears_at", None)
     got = caplan.predict(sc, t)
     assert got.dtype == np.bool_
@@ -197,8 +205,13 @@ def _sc(rows: list[str], obstacle: dict[str, Any], **extra: Any) -> dict[str, An
     width, height = len(rows[0]), len(rows)
     free = [(x, y) for y in range(height) for x in range(width) if rows[y][x] == "."]
     cell = next(c for c in free if list(c) not in obstacle["cells"])
-    return {"grid": {"walls": rows}, "start": list(cell), "goal": list(cell),
-            "obstacles": [obstacle], **extra}
+    return {
+        "grid": {"walls": rows},
+        "start": list(cell),
+        "goal": list(cell),
+        "obstacles": [obstacle],
+        **extra,
+    }
 
 
 def test_decimal_rate_is_exact() -> None:
@@ -230,8 +243,9 @@ def test_seed_on_wall_without_through_walls_spreads_nothing() -> None:
 
 def test_walls_stop_spread_only_without_through_walls() -> None:
     rows = [".@.", ".@.", ".@."]
-    sc = _sc(rows, {"cells": [[0, 0]], "rate": 1, "through_walls": False,
-                    "neighborhood": "von_neumann"})
+    sc = _sc(
+        rows, {"cells": [[0, 0]], "rate": 1, "through_walls": False, "neighborhood": "von_neumann"}
+    )
     assert caplan.predict(sc, 50)[:, 2].tolist() == [False, False, False]
     sc["obstacles"][0]["through_walls"] = True
     assert caplan.predict(sc, 4)[:, 2].all()
@@ -240,8 +254,14 @@ def test_walls_stop_spread_only_without_through_walls() -> None:
 def test_custom_offsets_never_leave_the_grid() -> None:
     # Offsets +2 and -1 along x: reaching x = 4 from 0 goes 0 -> 2 -> 4, x = 3 needs 0->2->4->3
     # but on a 4-wide grid 4 does not exist, so 3 is reached by 0 -> 2 -> 1 -> 3.
-    sc = _sc(["...."], {"cells": [[0, 0]], "rate": 1,
-                        "neighborhood": {"name": "custom", "offsets": [[2, 0], [-1, 0]]}})
+    sc = _sc(
+        ["...."],
+        {
+            "cells": [[0, 0]],
+            "rate": 1,
+            "neighborhood": {"name": "custom", "offsets": [[2, 0], [-1, 0]]},
+        },
+    )
     assert caplan.prepare(sc).true_field[0].tolist() == [0, 2, 1, 3]
 
 

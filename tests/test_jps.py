@@ -37,8 +37,13 @@ def path_length(path: np.ndarray) -> float:
     return float(np.hypot(*np.diff(path.astype(float), axis=0).T).sum())
 
 
-def assert_valid(path: np.ndarray, walls: np.ndarray, start: tuple[int, int],
-                 goal: tuple[int, int], corner_cutting: bool) -> None:
+def assert_valid(
+    path: np.ndarray,
+    walls: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    corner_cutting: bool,
+) -> None:
     assert tuple(path[0]) == start and tuple(path[-1]) == goal
     for (px, py), (x, y) in itertools.pairwise(path):
         assert max(abs(x - px), abs(y - py)) == 1, "one unit move per step"
@@ -47,12 +52,26 @@ def assert_valid(path: np.ndarray, walls: np.ndarray, start: tuple[int, int],
             assert not walls[py, x] and not walls[y, px], "cut a corner"
 
 
-def run(walls: np.ndarray, start: tuple[int, int], goal: tuple[int, int], corner_cutting: bool,
-        method: str, heuristic: object = None) -> SearchOutcome:
+def run(
+    walls: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    corner_cutting: bool,
+    method: str,
+    heuristic: object = None,
+) -> SearchOutcome:
     occupancy = np.where(walls, 0, 2**62).astype(np.int64)
     h = KernelHeuristic(1) if heuristic is None else heuristic
-    return search_cells(occupancy, moore_moves(corner_cutting), h, start, goal,  # type: ignore[arg-type]
-                        flowing=False, horizon=0, method=method)  # type: ignore[arg-type]
+    return search_cells(
+        occupancy,
+        moore_moves(corner_cutting),
+        h,
+        start,
+        goal,  # type: ignore[arg-type]
+        flowing=False,
+        horizon=0,
+        method=method,
+    )  # type: ignore[arg-type]
 
 
 @st.composite
@@ -113,11 +132,19 @@ def test_jps_expands_fewer_cells_on_an_open_grid() -> None:
 
 
 def test_jps_refuses_moves_it_does_not_fit() -> None:
-    moves = Moves(np.array([1, -1, 0, 0]), np.array([0, 0, 1, -1]), np.ones(4),
-                  np.zeros(4, dtype=np.bool_))
+    moves = Moves(
+        np.array([1, -1, 0, 0]), np.array([0, 0, 1, -1]), np.ones(4), np.zeros(4, dtype=np.bool_)
+    )
     with pytest.raises(ValueError, match="jump point search"):
-        search_cells(np.full((3, 3), 2**62, dtype=np.int64), moves, KernelHeuristic(4), (0, 0),
-                     (2, 2), flowing=False, method="jps")
+        search_cells(
+            np.full((3, 3), 2**62, dtype=np.int64),
+            moves,
+            KernelHeuristic(4),
+            (0, 0),
+            (2, 2),
+            flowing=False,
+            method="jps",
+        )
 
 
 def test_frozen_horizon_blocks_cells_occupied_by_then() -> None:
@@ -125,10 +152,12 @@ def test_frozen_horizon_blocks_cells_occupied_by_then() -> None:
     occupancy[:, 2] = 3  # a column that fills at t = 3
     occupancy[4, 2] = 2**62  # except its last cell
     moves = moore_moves(False)
-    early = search_cells(occupancy, moves, KernelHeuristic(1), (0, 0), (4, 0), flowing=False,
-                         horizon=2)
-    late = search_cells(occupancy, moves, KernelHeuristic(1), (0, 0), (4, 0), flowing=False,
-                        horizon=3)
+    early = search_cells(
+        occupancy, moves, KernelHeuristic(1), (0, 0), (4, 0), flowing=False, horizon=2
+    )
+    late = search_cells(
+        occupancy, moves, KernelHeuristic(1), (0, 0), (4, 0), flowing=False, horizon=3
+    )
     assert early.path is not None and path_length(early.path) == pytest.approx(4.0)
     assert late.path is not None and any(tuple(c) == (2, 4) for c in late.path)
 
@@ -190,15 +219,34 @@ def test_a_passed_deadline_stops_the_search_between_chunks(method: str) -> None:
     past = time.monotonic() - 1.0
     with pytest.raises(PlanningTimeout):
         if method == "labels":
-            search_labels(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60), t0=0,
-                          max_time=10_000, deadline=past, budget=4)
+            search_labels(
+                occupancy,
+                moves,
+                KernelHeuristic(H_ZERO),
+                (0, 60),
+                (119, 60),
+                t0=0,
+                max_time=10_000,
+                deadline=past,
+                budget=4,
+            )
         else:
-            search_cells(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60),
-                         flowing=method == "flowing", max_time=10_000, deadline=past, budget=4,
-                         method="astar" if method == "flowing" else method)  # type: ignore[arg-type]
+            search_cells(
+                occupancy,
+                moves,
+                KernelHeuristic(H_ZERO),
+                (0, 60),
+                (119, 60),
+                flowing=method == "flowing",
+                max_time=10_000,
+                deadline=past,
+                budget=4,
+                method="astar" if method == "flowing" else method,
+            )  # type: ignore[arg-type]
     # Without a deadline the same chunked search finishes and finds the way round.
-    out = search_cells(occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60),
-                       flowing=False, budget=4)
+    out = search_cells(
+        occupancy, moves, KernelHeuristic(H_ZERO), (0, 60), (119, 60), flowing=False, budget=4
+    )
     assert out.path is not None and tuple(out.path[-1]) == (119, 60)
 
 
@@ -227,4 +275,5 @@ def test_a_free_octile_path_is_taken_without_a_search() -> None:
         out = run(clear, (2, 3), goal, True, "jps")
         assert out.path is not None and tuple(out.path[-1]) == goal
         assert path_length(out.path) == pytest.approx(
-            astar_static(clear.tolist(), (2, 3), goal, corner_cutting=True))
+            astar_static(clear.tolist(), (2, 3), goal, corner_cutting=True)
+        )

@@ -81,15 +81,17 @@ def scenes(draw: st.DrawFn) -> tuple[np.ndarray, list[ObstacleModel]]:
     for i in range(draw(st.integers(0, 6))):
         n_cells = draw(st.integers(1, 3))
         cells = np.stack([rng.integers(0, width, n_cells), rng.integers(0, height, n_cells)], 1)
-        obstacles.append(ObstacleModel(
-            id=str(i),
-            seed=cells.astype(np.int64),
-            rate=Fraction(draw(st.sampled_from(RATES))),
-            neighborhood=_hood(draw(st.integers(0, 2)), draw(st.integers(1, 2))),
-            appears_at=draw(st.integers(0, 4)),
-            max_extent=draw(st.one_of(st.none(), st.integers(0, 5))),
-            through_walls=draw(st.booleans()),
-        ))
+        obstacles.append(
+            ObstacleModel(
+                id=str(i),
+                seed=cells.astype(np.int64),
+                rate=Fraction(draw(st.sampled_from(RATES))),
+                neighborhood=_hood(draw(st.integers(0, 2)), draw(st.integers(1, 2))),
+                appears_at=draw(st.integers(0, 4)),
+                max_extent=draw(st.one_of(st.none(), st.integers(0, 5))),
+                through_walls=draw(st.booleans()),
+            )
+        )
     return walls, obstacles
 
 
@@ -106,8 +108,9 @@ def test_one_obstacle_equals_reference(scene: tuple[np.ndarray, list[ObstacleMod
     walls, obstacles = scene
     for ob in obstacles:
         got = obstacle_occupancy(ob, walls)
-        np.testing.assert_array_equal(np.minimum(got, np.where(walls, 0, NEVER)),
-                                      reference_field(walls, [ob]))
+        np.testing.assert_array_equal(
+            np.minimum(got, np.where(walls, 0, NEVER)), reference_field(walls, [ob])
+        )
 
 
 def _seed_mask(walls: np.ndarray, ob: ObstacleModel) -> np.ndarray:
@@ -138,8 +141,9 @@ def test_bfs_steps_equals_reference(
 
 def test_large_keys_fall_back_to_exact_arithmetic() -> None:
     walls = np.zeros((5, 6), dtype=np.bool_)
-    ob = ObstacleModel("a", np.array([[1, 1]]), Fraction("0.0000000001"), Moore(), 2**40, None,
-                       True)
+    ob = ObstacleModel(
+        "a", np.array([[1, 1]]), Fraction("0.0000000001"), Moore(), 2**40, None, True
+    )
     np.testing.assert_array_equal(build_field(walls, [ob]), reference_field(walls, [ob]))
 
 
@@ -147,8 +151,15 @@ def test_sweep_matches_queue_on_a_big_open_grid() -> None:
     rng = np.random.default_rng(7)
     walls = np.zeros((120, 90), dtype=np.bool_)
     obstacles = [
-        ObstacleModel(str(i), rng.integers(0, 90, (2, 2)) % [90, 120], Fraction("0.5"),
-                      Moore() if i % 2 else VonNeumann(), int(rng.integers(0, 30)), None, True)
+        ObstacleModel(
+            str(i),
+            rng.integers(0, 90, (2, 2)) % [90, 120],
+            Fraction("0.5"),
+            Moore() if i % 2 else VonNeumann(),
+            int(rng.integers(0, 30)),
+            None,
+            True,
+        )
         for i in range(12)
     ]
     np.testing.assert_array_equal(build_field(walls, obstacles), reference_field(walls, obstacles))
@@ -156,17 +167,23 @@ def test_sweep_matches_queue_on_a_big_open_grid() -> None:
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31), st.integers(1, 40), st.integers(5, 60), st.integers(5, 60))
-def test_rings_of_many_distinct_rates_equal_reference(seed: int, k: int, height: int,
-                                                      width: int) -> None:
+def test_rings_of_many_distinct_rates_equal_reference(
+    seed: int, k: int, height: int, width: int
+) -> None:
     # Single-cell fronts of all different rates spread ring by ring and stop where the faster
     # ones are ahead all round; walls are in the field but must not count as "ahead".
     rng = np.random.default_rng(seed)
     walls = rng.random((height, width)) < 0.15
     obstacles = [
-        ObstacleModel(str(i), np.array([[rng.integers(0, width), rng.integers(0, height)]]),
-                      Fraction(int(rng.integers(1, 40)), int(rng.integers(1, 12))),
-                      Moore() if rng.random() < 0.5 else VonNeumann(),
-                      int(rng.integers(0, 6)), None, True)
+        ObstacleModel(
+            str(i),
+            np.array([[rng.integers(0, width), rng.integers(0, height)]]),
+            Fraction(int(rng.integers(1, 40)), int(rng.integers(1, 12))),
+            Moore() if rng.random() < 0.5 else VonNeumann(),
+            int(rng.integers(0, 6)),
+            None,
+            True,
+        )
         for i in range(k)
     ]
     np.testing.assert_array_equal(build_field(walls, obstacles), reference_field(walls, obstacles))

@@ -18,8 +18,18 @@ import caplan
 from caplan.grid import ScenRow, read_movingai_map, read_movingai_scen
 
 MAPS = [
-    "arena", "empty-16-16", "random-32-32-20", "maze-32-32-2", "room-64-64-8", "den312d",
-    "maze-128-128-10", "warehouse-10-20-10-2-1", "lak303d", "Berlin_0_256", "AR0011SR", "orz900d",
+    "arena",
+    "empty-16-16",
+    "random-32-32-20",
+    "maze-32-32-2",
+    "room-64-64-8",
+    "den312d",
+    "maze-128-128-10",
+    "warehouse-10-20-10-2-1",
+    "lak303d",
+    "Berlin_0_256",
+    "AR0011SR",
+    "orz900d",
 ]
 # Not imported from conftest: tests/api/conftest.py shadows that module name on sys.path.
 SHARED_DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"

@@ -88,8 +88,11 @@ def test_data_blocks_parse() -> None:
 
 def test_shell_blocks_run(tmp_path: Path) -> None:
     work = tmp_path / "work"
-    shutil.copytree(WIND, work / "examples" / WIND.name,
-                    ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
+    shutil.copytree(
+        WIND,
+        work / "examples" / WIND.name,
+        ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"),
+    )
     site = tmp_path / "site"
     env = caplan_env(
         site,
@@ -104,8 +107,15 @@ def test_shell_blocks_run(tmp_path: Path) -> None:
     for block in blocks():
         if block.lang != "bash" or block.skip:
             continue
-        done = subprocess.run(["bash", "-euo", "pipefail", "-c", block.code], cwd=work, env=env,
-                              capture_output=True, text=True, check=False, timeout=600)
+        done = subprocess.run(
+            ["bash", "-euo", "pipefail", "-c", block.code],
+            cwd=work,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=600,
+        )
         assert done.returncode == 0, (
             f"the bash block at {GUIDE.name} line {block.line} failed ({done.returncode}):\n"
             f"{block.code}\n--- stdout\n{done.stdout}\n--- stderr\n{done.stderr}"
@@ -114,7 +124,10 @@ def test_shell_blocks_run(tmp_path: Path) -> None:
     assert ran >= 6
     # The tree the guide draws is the one `caplan new-plugin` wrote.
     tree = next(b.code for b in blocks() if b.lang == "text" and "caplan-my-chebyshev/" in b.code)
-    drawn = {Path(line.split()[0]).name for line in tree.splitlines()
-             if line.split() and not line.split()[0].endswith("/")}
+    drawn = {
+        Path(line.split()[0]).name
+        for line in tree.splitlines()
+        if line.split() and not line.split()[0].endswith("/")
+    }
     assert drawn == {Path(rel).name for rel in files("my_chebyshev", "heuristic")}
     assert (work / "caplan-my-chebyshev" / "src" / "caplan_my_chebyshev" / "plugin.py").is_file()

@@ -30,8 +30,12 @@ def test_it_writes_the_files_a_package_needs(generated: tuple[Path, Path]) -> No
     root = work / "caplan-my-heuristic"
     names = {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
     assert names == {
-        "pyproject.toml", "README.md", "scenario.json", "tests/test_my_heuristic.py",
-        "src/caplan_my_heuristic/__init__.py", "src/caplan_my_heuristic/plugin.py",
+        "pyproject.toml",
+        "README.md",
+        "scenario.json",
+        "tests/test_my_heuristic.py",
+        "src/caplan_my_heuristic/__init__.py",
+        "src/caplan_my_heuristic/plugin.py",
         "src/caplan_my_heuristic/py.typed",
     }
     pyproject = (root / "pyproject.toml").read_text()
@@ -41,12 +45,14 @@ def test_it_writes_the_files_a_package_needs(generated: tuple[Path, Path]) -> No
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_the_generated_package_passes_its_own_tests(generated: tuple[Path, Path],
-                                                    kind: str) -> None:
+def test_the_generated_package_passes_its_own_tests(
+    generated: tuple[Path, Path], kind: str
+) -> None:
     work, site = generated
     root = work / f"caplan-my-{kind.replace('_', '-')}"
-    done = run_python(site, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(root / "tests"),
-                      cwd=root)
+    done = run_python(
+        site, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(root / "tests"), cwd=root
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     assert "failed" not in done.stdout and " passed" in done.stdout
 
@@ -59,7 +65,7 @@ def test_the_generated_packages_are_clean_for_ruff(generated: tuple[Path, Path])
 
 
 def test_caplan_plans_the_generated_scenario_with_the_installed_plugin(
-    generated: tuple[Path, Path]
+    generated: tuple[Path, Path],
 ) -> None:
     work, site = generated
     done = run_caplan(site, "plan", str(work / "caplan-my-neighborhood" / "scenario.json"))
@@ -69,14 +75,20 @@ def test_caplan_plans_the_generated_scenario_with_the_installed_plugin(
     assert "my_step_policy" in listed.stdout and "max_steps=10" in listed.stdout
 
 
-@pytest.mark.parametrize(("argv", "words"), [
-    (["new-plugin", "My-Heuristic", "--kind", "heuristic"],
-     ["'My-Heuristic'", "try 'my_heuristic'"]),
-    (["new-plugin", "moore", "--kind", "neighborhood"], ["built-in neighborhood", "'moore'"]),
-    (["new-plugin", "9lives", "--kind", "step_policy"], ["cannot be a plugin name"]),
-])
-def test_bad_names_are_refused_clearly(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                       argv: list[str], words: list[str]) -> None:
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (
+            ["new-plugin", "My-Heuristic", "--kind", "heuristic"],
+            ["'My-Heuristic'", "try 'my_heuristic'"],
+        ),
+        (["new-plugin", "moore", "--kind", "neighborhood"], ["built-in neighborhood", "'moore'"]),
+        (["new-plugin", "9lives", "--kind", "step_policy"], ["cannot be a plugin name"]),
+    ],
+)
+def test_bad_names_are_refused_clearly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], words: list[str]
+) -> None:
     assert main([*argv, "--dir", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("caplan: error [INVALID_ARGUMENT] NAME:")
@@ -85,8 +97,9 @@ def test_bad_names_are_refused_clearly(tmp_path: Path, capsys: pytest.CaptureFix
     assert list(tmp_path.iterdir()) == []
 
 
-def test_an_existing_folder_is_never_overwritten(tmp_path: Path,
-                                                 capsys: pytest.CaptureFixture[str]) -> None:
+def test_an_existing_folder_is_never_overwritten(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     (tmp_path / "caplan-mine").mkdir()
     (tmp_path / "caplan-mine" / "keep.txt").write_text("mine")
     assert main(["new-plugin", "mine", "--kind", "heuristic", "--dir", str(tmp_path)]) == 2

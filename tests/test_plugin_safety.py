@@ -23,16 +23,24 @@ from fixtures.plugins.support import (
 
 BROKEN_ROWS = {
     # (group, name, distribution): words the error must contain
-    ("caplan.neighborhoods", "boom", "caplan-fixture-import-error"):
-        ["failed to import", "ModuleNotFoundError", "caplan_fixture_dependency_that_is_not"],
-    ("caplan.heuristics", "not_a_class", "caplan-fixture-wrong-type"):
-        ["expected a subclass of caplan.plugin.HeuristicPlugin", "function"],
-    ("caplan.heuristics", "wrong_kind", "caplan-fixture-wrong-type"):
-        ["expected a subclass of caplan.plugin.HeuristicPlugin", "NeighborhoodPlugin"],
-    ("caplan.neighborhoods", "moore", "caplan-fixture-duplicate"):
-        ["duplicate name", "caplan[neighborhoods:moore]"],
-    ("caplan.step_policies", "ancient", "caplan-fixture-old-api"):
-        ["plugin API 0", "speaks 1"],
+    ("caplan.neighborhoods", "boom", "caplan-fixture-import-error"): [
+        "failed to import",
+        "ModuleNotFoundError",
+        "caplan_fixture_dependency_that_is_not",
+    ],
+    ("caplan.heuristics", "not_a_class", "caplan-fixture-wrong-type"): [
+        "expected a subclass of caplan.plugin.HeuristicPlugin",
+        "function",
+    ],
+    ("caplan.heuristics", "wrong_kind", "caplan-fixture-wrong-type"): [
+        "expected a subclass of caplan.plugin.HeuristicPlugin",
+        "NeighborhoodPlugin",
+    ],
+    ("caplan.neighborhoods", "moore", "caplan-fixture-duplicate"): [
+        "duplicate name",
+        "caplan[neighborhoods:moore]",
+    ],
+    ("caplan.step_policies", "ancient", "caplan-fixture-old-api"): ["plugin API 0", "speaks 1"],
 }
 
 
@@ -46,8 +54,14 @@ def _scenario(folder: Path, name: str, **planner_or_obstacle: Any) -> str:
         "grid": {"walls": ["..........", "..........", ".........."]},
         "start": [0, 0],
         "goal": [9, 2],
-        "obstacles": [{"id": "fire", "cells": [[8, 0]], "rate": 0.1,
-                       "neighborhood": planner_or_obstacle.pop("neighborhood", "moore")}],
+        "obstacles": [
+            {
+                "id": "fire",
+                "cells": [[8, 0]],
+                "rate": 0.1,
+                "neighborhood": planner_or_obstacle.pop("neighborhood", "moore"),
+            }
+        ],
         "planner": planner_or_obstacle,
     }
     path = folder / f"{name}.json"
@@ -56,12 +70,21 @@ def _scenario(folder: Path, name: str, **planner_or_obstacle: Any) -> str:
 
 
 BROKEN_CHOICES = {
-    "boom": ({"neighborhood": "boom"}, "obstacles[0].neighborhood.name",
-             "caplan-fixture-import-error"),
-    "not_a_class": ({"heuristic": "not_a_class"}, "planner.heuristic.name",
-                    "caplan-fixture-wrong-type"),
-    "wrong_kind": ({"heuristic": "wrong_kind"}, "planner.heuristic.name",
-                   "caplan-fixture-wrong-type"),
+    "boom": (
+        {"neighborhood": "boom"},
+        "obstacles[0].neighborhood.name",
+        "caplan-fixture-import-error",
+    ),
+    "not_a_class": (
+        {"heuristic": "not_a_class"},
+        "planner.heuristic.name",
+        "caplan-fixture-wrong-type",
+    ),
+    "wrong_kind": (
+        {"heuristic": "wrong_kind"},
+        "planner.heuristic.name",
+        "caplan-fixture-wrong-type",
+    ),
     "ancient": ({"step_policy": "ancient"}, "planner.step_policy.name", "caplan-fixture-old-api"),
 }
 WIND_SPEC = {"name": "wind", "direction": 90, "strength": 2}
@@ -76,17 +99,25 @@ def cli(site: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, CliOu
         "list": (["plugins", "--json"], {}),
         "list-allow-dist": (["plugins", "--json"], {"CAPLAN_PLUGINS_ALLOW": "caplan-wind"}),
         "list-allow-one": (["plugins", "--json"], {"CAPLAN_PLUGINS_ALLOW": "neighborhoods:wind"}),
-        "list-deny": (["plugins", "--json"],
-                      {"CAPLAN_PLUGINS_DENY": "caplan-wind,caplan-fixture-old-api"}),
+        "list-deny": (
+            ["plugins", "--json"],
+            {"CAPLAN_PLUGINS_DENY": "caplan-wind,caplan-fixture-old-api"},
+        ),
         "list-builtins": (["plugins", "--json"], {"CAPLAN_DISABLE_PLUGIN_AUTOLOAD": "1"}),
         "plan-duplicate": (["plan", _scenario(folder, "dup", neighborhood="moore")], {}),
-        "plan-allow-one": (["plan", _scenario(folder, "allow", step_policy="cautious")],
-                           {"CAPLAN_PLUGINS_ALLOW": "neighborhoods:wind"}),
-        "plan-deny": (["plan", _scenario(folder, "deny", neighborhood=WIND_SPEC)],
-                      {"CAPLAN_PLUGINS_DENY": "caplan-wind"}),
+        "plan-allow-one": (
+            ["plan", _scenario(folder, "allow", step_policy="cautious")],
+            {"CAPLAN_PLUGINS_ALLOW": "neighborhoods:wind"},
+        ),
+        "plan-deny": (
+            ["plan", _scenario(folder, "deny", neighborhood=WIND_SPEC)],
+            {"CAPLAN_PLUGINS_DENY": "caplan-wind"},
+        ),
         "plan-wind": (["plan", _scenario(folder, "wind", neighborhood=WIND_SPEC)], {}),
-        "plan-builtins": (["plan", _scenario(folder, "builtins")],
-                          {"CAPLAN_DISABLE_PLUGIN_AUTOLOAD": "1"}),
+        "plan-builtins": (
+            ["plan", _scenario(folder, "builtins")],
+            {"CAPLAN_DISABLE_PLUGIN_AUTOLOAD": "1"},
+        ),
         "check": (["plugins", "--check"], {}),
         "check-clean": (["plugins", "--check", "--json"], {"CAPLAN_PLUGINS_DENY": DENY_BROKEN}),
     }
@@ -207,8 +238,10 @@ def test_check_table_reports_broken_ones_and_passes_good_ones(cli: dict[str, Cli
     lines = outcome.out.splitlines()
     assert lines[0].split()[:4] == ["plugin", "group", "check", "result"]
     for _group, name, dist in BROKEN_ROWS:
-        assert any(line.startswith(f"{dist}[") and f":{name}]" in line and "BROKEN" in line
-                   for line in lines), name
+        assert any(
+            line.startswith(f"{dist}[") and f":{name}]" in line and "BROKEN" in line
+            for line in lines
+        ), name
     wind = [line for line in lines if line.startswith("caplan-wind[neighborhoods:wind]")]
     assert len(wind) == 3 and all("pass" in line for line in wind)
     cautious = [line for line in lines if line.startswith("caplan-wind[step_policies:cautious]")]

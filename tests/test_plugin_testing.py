@@ -46,29 +46,43 @@ def builtin(registry: Registry, group: str, name: str) -> Any:
 
 # -- the built-ins pass ----------------------------------------------------------------------
 
-@pytest.mark.parametrize(("name", "params"), [("moore", {}), ("moore", {"range": 3}),
-                                              ("von_neumann", {"range": 2}),
-                                              ("custom", {"offsets": [[2, 1], [-1, 0]]})])
+
+@pytest.mark.parametrize(
+    ("name", "params"),
+    [
+        ("moore", {}),
+        ("moore", {"range": 3}),
+        ("von_neumann", {"range": 2}),
+        ("custom", {"offsets": [[2, 1], [-1, 0]]}),
+    ],
+)
 def test_builtin_neighborhoods_pass(builtins: Registry, name: str, params: dict[str, Any]) -> None:
     offsets = check_neighborhood(builtin(builtins, "caplan.neighborhoods", name), params)
     assert offsets.dtype == np.int64 and offsets.shape[1] == 2
 
 
-@pytest.mark.parametrize(("name", "robot", "cost"), [
-    ("octile", "moore", "length"), ("chebyshev", "moore", "steps"),
-    ("manhattan", "von_neumann", "length"), ("euclidean", {"name": "moore", "range": 2}, "length"),
-    ("zero", "von_neumann", "steps"),
-])
+@pytest.mark.parametrize(
+    ("name", "robot", "cost"),
+    [
+        ("octile", "moore", "length"),
+        ("chebyshev", "moore", "steps"),
+        ("manhattan", "von_neumann", "length"),
+        ("euclidean", {"name": "moore", "range": 2}, "length"),
+        ("zero", "von_neumann", "steps"),
+    ],
+)
 def test_builtin_heuristics_pass(builtins: Registry, name: str, robot: Any, cost: Any) -> None:
-    factor = check_heuristic(builtin(builtins, "caplan.heuristics", name), robot=robot, cost=cost,
-                             registry=builtins)
+    factor = check_heuristic(
+        builtin(builtins, "caplan.heuristics", name), robot=robot, cost=cost, registry=builtins
+    )
     assert factor <= 1.0
 
 
 @pytest.mark.parametrize(("name", "params"), [("paper", {}), ("fixed", {"steps": 3})])
 def test_builtin_step_policies_pass(builtins: Registry, name: str, params: dict[str, Any]) -> None:
-    steps = check_step_policy(builtin(builtins, "caplan.step_policies", name), params,
-                              registry=builtins)
+    steps = check_step_policy(
+        builtin(builtins, "caplan.step_policies", name), params, registry=builtins
+    )
     assert all(isinstance(s, int) and s >= 1 for s in steps)
     if name == "fixed":
         assert set(steps) == {3}
@@ -78,11 +92,12 @@ def test_honest_but_inadmissible_heuristic_is_reported_as_such(builtins: Registr
     manhattan = builtin(builtins, "caplan.heuristics", "manhattan")
     with pytest.raises(NotAdmissibleError) as err:
         check_heuristic(manhattan, robot="moore", cost="length", registry=builtins)
-    assert err.value.factor == pytest.approx(2 ** 0.5)
+    assert err.value.factor == pytest.approx(2**0.5)
     assert "'manhattan'" in str(err.value) and "robot='moore'" in str(err.value)
 
 
 # -- broken neighbourhoods --------------------------------------------------------------------
+
 
 class _Hood(NeighborhoodPlugin):
     name = "hood"
@@ -97,17 +112,28 @@ def hood(rows: Any, **attrs: Any) -> type[NeighborhoodPlugin]:
     return type("Broken", (_Hood,), {"rows": rows, **attrs})
 
 
-@pytest.mark.parametrize(("cls", "check", "words"), [
-    (hood([[1, 0], [0, 0]]), "no (0, 0)", "row 1 is [0, 0]"),
-    (hood([[1, 0], [1, 0], [0, 1]]), "no duplicates", "[1, 0] is listed 2 times"),
-    (hood([1, 0, 0, 1]), "offsets shape", "expected (n, 2)"),
-    (hood(np.zeros((0, 2))), "offsets shape", "n >= 1"),
-    (type("Floats", (_Hood,), {"offsets": lambda self: np.array([[1.0, 0.0]])}),
-     "offsets dtype", "integer dtype"),
-    (type("Listy", (_Hood,), {"offsets": lambda self: [[1, 0]]}), "offsets type", "numpy array"),
-])
-def test_neighborhood_contract_failures(cls: type[NeighborhoodPlugin], check: str,
-                                        words: str) -> None:
+@pytest.mark.parametrize(
+    ("cls", "check", "words"),
+    [
+        (hood([[1, 0], [0, 0]]), "no (0, 0)", "row 1 is [0, 0]"),
+        (hood([[1, 0], [1, 0], [0, 1]]), "no duplicates", "[1, 0] is listed 2 times"),
+        (hood([1, 0, 0, 1]), "offsets shape", "expected (n, 2)"),
+        (hood(np.zeros((0, 2))), "offsets shape", "n >= 1"),
+        (
+            type("Floats", (_Hood,), {"offsets": lambda self: np.array([[1.0, 0.0]])}),
+            "offsets dtype",
+            "integer dtype",
+        ),
+        (
+            type("Listy", (_Hood,), {"offsets": lambda self: [[1, 0]]}),
+            "offsets type",
+            "numpy array",
+        ),
+    ],
+)
+def test_neighborhood_contract_failures(
+    cls: type[NeighborhoodPlugin], check: str, words: str
+) -> None:
     with pytest.raises(ContractError) as err:
         check_neighborhood(cls)
     assert err.value.check == check
@@ -154,6 +180,7 @@ def test_declaration_problems_are_contract_errors() -> None:
 
 # -- broken heuristics ------------------------------------------------------------------------
 
+
 class _Lying(HeuristicPlugin):
     """Overestimates long distances but claims a factor below 1."""
 
@@ -193,12 +220,18 @@ class _Scalar(HeuristicPlugin):
         return np.float64(0.0)  # type: ignore[return-value]
 
 
-@pytest.mark.parametrize(("cls", "check"), [
-    (_Lying, "admissibility_factor"), (_Inconsistent, "consistent"),
-    (_Negative, "estimate finite"), (_Scalar, "estimate shape"),
-])
-def test_heuristic_contract_failures(builtins: Registry, cls: type[HeuristicPlugin],
-                                     check: str) -> None:
+@pytest.mark.parametrize(
+    ("cls", "check"),
+    [
+        (_Lying, "admissibility_factor"),
+        (_Inconsistent, "consistent"),
+        (_Negative, "estimate finite"),
+        (_Scalar, "estimate shape"),
+    ],
+)
+def test_heuristic_contract_failures(
+    builtins: Registry, cls: type[HeuristicPlugin], check: str
+) -> None:
     with pytest.raises(ContractError) as err:
         check_heuristic(cls, robot="moore", cost="length", registry=builtins)
     assert err.value.check == check
@@ -217,6 +250,7 @@ def test_heuristic_for_custom_robot_offsets(builtins: Registry) -> None:
 
 # -- broken step policies ---------------------------------------------------------------------
 
+
 class _Policy(StepPolicyPlugin):
     name = "policy"
     description = "a test step policy"
@@ -230,13 +264,19 @@ def policy(answer: Any) -> type[StepPolicyPlugin]:
     return type("Broken", (_Policy,), {"answer": answer})
 
 
-@pytest.mark.parametrize(("cls", "check"), [
-    (policy(0), "steps >= 1"), (policy(True), "steps >= 1"), (policy(2.5), "steps >= 1"),
-    (policy(StepDecision(0)), "steps >= 1"),
-    (policy(StepDecision(2, ("nobody",))), "considered"),
-])
-def test_step_policy_contract_failures(builtins: Registry, cls: type[StepPolicyPlugin],
-                                       check: str) -> None:
+@pytest.mark.parametrize(
+    ("cls", "check"),
+    [
+        (policy(0), "steps >= 1"),
+        (policy(True), "steps >= 1"),
+        (policy(2.5), "steps >= 1"),
+        (policy(StepDecision(0)), "steps >= 1"),
+        (policy(StepDecision(2, ("nobody",))), "considered"),
+    ],
+)
+def test_step_policy_contract_failures(
+    builtins: Registry, cls: type[StepPolicyPlugin], check: str
+) -> None:
     with pytest.raises(ContractError) as err:
         check_step_policy(cls, registry=builtins)
     assert err.value.check == check
@@ -278,6 +318,7 @@ def test_step_policy_that_raises_is_named(builtins: Registry) -> None:
 
 # -- helpers ----------------------------------------------------------------------------------
 
+
 def test_example_params_come_from_the_schema_or_the_defaults(builtins: Registry) -> None:
     class WithExamples(BaseModel):
         model_config = ConfigDict(json_schema_extra={"examples": [{"k": 2}, {"k": 3}]})
@@ -304,16 +345,30 @@ def test_check_plugin_dispatches_on_the_kind(builtins: Registry) -> None:
 def test_registry_with_lets_a_class_be_used_before_it_is_installed(builtins: Registry) -> None:
     class Knight(_Hood):
         name = "knight_test"
-        rows: ClassVar[Any] = [[1, 2], [2, 1], [-1, 2], [-2, 1], [1, -2], [2, -1], [-1, -2],
-                               [-2, -1]]
+        rows: ClassVar[Any] = [
+            [1, 2],
+            [2, 1],
+            [-1, 2],
+            [-2, 1],
+            [1, -2],
+            [2, -1],
+            [-1, -2],
+            [-2, -1],
+        ]
 
     registry = registry_with(Knight, base=builtins)
-    scenario = {"grid": {"width": 9, "height": 9}, "start": [0, 0], "goal": [8, 8],
-                "robot": {"neighborhood": "knight_test"}}
+    scenario = {
+        "grid": {"width": 9, "height": 9},
+        "start": [0, 0],
+        "goal": [8, 8],
+        "robot": {"neighborhood": "knight_test"},
+    }
     result = caplan.plan(scenario, registry=registry)
     assert result.status == "reached"
-    assert all(sorted(map(abs, (b[0] - a[0], b[1] - a[1]))) == [1, 2]
-               for a, b in itertools.pairwise(result.trajectory))
+    assert all(
+        sorted(map(abs, (b[0] - a[0], b[1] - a[1]))) == [1, 2]
+        for a, b in itertools.pairwise(result.trajectory)
+    )
     row = next(r for r in registry.describe() if r["name"] == "knight_test")
     assert row["distribution"] == "<local>" and row["status"] == "ok"
     broken = registry_with(hood([[1, 0]], description=""), base=builtins)

@@ -62,8 +62,13 @@ def test_python_predict_grows_downwind(registry: Registry) -> None:
         "grid": {"width": 25, "height": 9},
         "start": [0, 0],
         "goal": [24, 0],
-        "obstacles": [{"cells": [[12, 4]], "rate": 1,
-                       "neighborhood": {"name": "wind", "direction": 90, "strength": 2}}],
+        "obstacles": [
+            {
+                "cells": [[12, 4]],
+                "rate": 1,
+                "neighborhood": {"name": "wind", "direction": 90, "strength": 2},
+            }
+        ],
     }
     row = caplan.predict(east, at=2, registry=registry)[4]
     cols = np.flatnonzero(row)
@@ -85,11 +90,14 @@ def test_bad_wind_parameters_name_the_field(registry: Registry) -> None:
 
 @pytest.fixture(scope="module")
 def cli(site: Path) -> dict[str, CliOutcome]:
-    return run_cli_batch(site, {
-        "plan": (["plan", str(SCENARIO)], {}),
-        "predict": (["predict", str(SCENARIO), "--at", "12"], {}),
-        "plugins": (["plugins"], {}),
-    })
+    return run_cli_batch(
+        site,
+        {
+            "plan": (["plan", str(SCENARIO)], {}),
+            "predict": (["predict", str(SCENARIO), "--at", "12"], {}),
+            "plugins": (["plugins"], {}),
+        },
+    )
 
 
 def test_cli_plans_the_example_scenario(cli: dict[str, CliOutcome]) -> None:
@@ -107,8 +115,12 @@ def test_cli_predicts_the_wind_pushed_fire(cli: dict[str, CliOutcome]) -> None:
     rows = json.loads(outcome.out)["occupied"]
     # The fire starts at row 12, columns 8-9, and is pushed north-east: by t=12 it has gone
     # further up and right than left.
-    burnt = [(x, y) for y, line in enumerate(rows) for x, ch in enumerate(line)
-             if ch == "@" and (x, y) not in {(14, r) for r in range(3, 11)} and y >= 4]
+    burnt = [
+        (x, y)
+        for y, line in enumerate(rows)
+        for x, ch in enumerate(line)
+        if ch == "@" and (x, y) not in {(14, r) for r in range(3, 11)} and y >= 4
+    ]
     xs = [x for x, _ in burnt]
     assert max(xs) - 9 > 8 - min(xs)
 
@@ -121,8 +133,9 @@ def test_cli_lists_the_wind_plugins_with_parameters(cli: dict[str, CliOutcome]) 
 
 
 def test_the_example_packages_own_tests_pass_installed(site: Path) -> None:
-    done = run_python(site, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(WIND / "tests"),
-                      cwd=WIND)
+    done = run_python(
+        site, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(WIND / "tests"), cwd=WIND
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     assert " passed" in done.stdout
 

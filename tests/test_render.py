@@ -56,8 +56,13 @@ def scenario(**extra: Any) -> dict[str, Any]:
         "start": [0, 6],
         "goal": [13, 3],
         "obstacles": [{"id": "fire", "cells": [list(SEED)], "rate": 1, "max_extent": 2}],
-        "events": [{"at": 3, "type": "add_obstacle",
-                    "obstacle": {"id": "gas", "cells": [[13, 7]], "rate": 1, "max_extent": 1}}],
+        "events": [
+            {
+                "at": 3,
+                "type": "add_obstacle",
+                "obstacle": {"id": "gas", "cells": [[13, 7]], "rate": 1, "max_extent": 1},
+            }
+        ],
     }
     base.update(extra)
     return base
@@ -242,11 +247,17 @@ def test_cli_png_gif_and_at(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert opened(tmp_path / "a.png").size[0] == 800
     assert main(["render", str(src), "-o", str(tmp_path / "a.gif"), "--frames", "4"]) == 0
     assert n_frames(opened(tmp_path / "a.gif")) == 4
-    assert main(["render", str(src), "-o", str(tmp_path / "b.png"), "--at", "2",
-                 "--width", "500"]) == 0
+    assert (
+        main(["render", str(src), "-o", str(tmp_path / "b.png"), "--at", "2", "--width", "500"])
+        == 0
+    )
     assert opened(tmp_path / "b.png").size[0] == 500
-    assert main(["render", str(src), "-o", str(tmp_path / "c.png"),
-                 "--compare", "adaptive,exact_time"]) == 0
+    assert (
+        main(
+            ["render", str(src), "-o", str(tmp_path / "c.png"), "--compare", "adaptive,exact_time"]
+        )
+        == 0
+    )
     assert "wrote" in capsys.readouterr().out
 
 
@@ -261,8 +272,9 @@ def test_cli_png_gif_and_at(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
         (["-o", "x.png", "--at", str(10**20)], "at must be an integer time step from 0"),
     ],
 )
-def test_cli_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                           args: list[str], message: str) -> None:
+def test_cli_bad_arguments(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
     src = write_scenario(tmp_path)
     out = [a if not a.startswith("x.") else str(tmp_path / a) for a in args]
     assert main(["render", str(src), *out]) == 2
@@ -320,8 +332,12 @@ def test_service_render_png(server: str, scene: Scene) -> None:
     assert answer.status_code == 200, answer.text
     assert answer.headers["content-type"] == "image/png"
     assert answer.content == draw_figure(scene).data  # the same figure as the CLI's
-    at = httpx.post(f"{server}/v1/render", params={"at": 2, "planner": "exact_time",
-                                                   "width": 400}, json=scenario(), timeout=60)
+    at = httpx.post(
+        f"{server}/v1/render",
+        params={"at": 2, "planner": "exact_time", "width": 400},
+        json=scenario(),
+        timeout=60,
+    )
     assert at.status_code == 200
     assert Image.open(io.BytesIO(at.content)).size[0] == 400
 
@@ -336,8 +352,9 @@ def test_service_render_png(server: str, scene: Scene) -> None:
         ({}, [1, 2], None),
     ],
 )
-def test_service_render_bad_input_is_422(server: str, params: dict[str, Any], body: Any,
-                                         field: str | None) -> None:
+def test_service_render_bad_input_is_422(
+    server: str, params: dict[str, Any], body: Any, field: str | None
+) -> None:
     answer = httpx.post(f"{server}/v1/render", params=params, json=body, timeout=60)
     assert answer.status_code == 422, answer.text
     error = answer.json()["error"]
@@ -366,22 +383,45 @@ ROOM = ["..........", "..........", "..@@@@@@..", "..........", ".........."]
 ENDINGS: dict[str, dict[str, Any]] = {
     "no_path": {"grid": {"walls": ["..@..", "..@..", "..@.."]}, "start": [0, 0], "goal": [4, 0]},
     "collision": {
-        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 4],
+        "grid": {"walls": ROOM},
+        "start": [0, 4],
+        "goal": [9, 4],
         # Lands on the robot's row at t = 2, where it is by then: a surprise collision.
-        "events": [{"at": 2, "type": "add_obstacle",
-                    "obstacle": {"id": "boom", "rate": 2,
-                                 "cells": [[1, 3], [2, 3], [3, 3], [1, 4], [2, 4], [3, 4]]}}],
+        "events": [
+            {
+                "at": 2,
+                "type": "add_obstacle",
+                "obstacle": {
+                    "id": "boom",
+                    "rate": 2,
+                    "cells": [[1, 3], [2, 3], [3, 3], [1, 4], [2, 4], [3, 4]],
+                },
+            }
+        ],
     },
     "moved_goal": {
-        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 4],
+        "grid": {"walls": ROOM},
+        "start": [0, 4],
+        "goal": [9, 4],
         "obstacles": [{"id": "f", "cells": [[5, 0]], "rate": 0.2}],
         "events": [{"at": 4, "type": "move_goal", "goal": [9, 0]}],
     },
     "hazard": {
-        "grid": {"walls": ROOM}, "start": [0, 4], "goal": [9, 0],
-        "hazards": [{"arrival": [[None] * 10, [None] * 10, [None] * 10,
-                                 [30, 25, 20, 15, 10, 5, 0, None, None, None], [None] * 10],
-                     "per_step": 5}],
+        "grid": {"walls": ROOM},
+        "start": [0, 4],
+        "goal": [9, 0],
+        "hazards": [
+            {
+                "arrival": [
+                    [None] * 10,
+                    [None] * 10,
+                    [None] * 10,
+                    [30, 25, 20, 15, 10, 5, 0, None, None, None],
+                    [None] * 10,
+                ],
+                "per_step": 5,
+            }
+        ],
     },
 }
 

@@ -60,8 +60,7 @@ def test_turtlebot_rows_are_not_flipped(turtlebot_yaml: Path) -> None:
 def test_plan_across_the_turtlebot_world(turtlebot_yaml: Path) -> None:
     grid = load_ros_map(turtlebot_yaml).grid()
     assert grid["resolution"] == 0.05 and grid["origin"] == [-10.0, -10.0, 0.0]
-    result = plan({"grid": grid, "start": [150, 190], "goal": [240, 190]},
-                  planner="exact_length")
+    result = plan({"grid": grid, "start": [150, 190], "goal": [240, 190]}, planner="exact_length")
     assert result.status == "reached"
     assert result.verified.collision_free
     walls = load_ros_map(turtlebot_yaml).walls()
@@ -80,11 +79,20 @@ def test_sample_map_orientation_and_unknown_cells() -> None:
 
 
 def test_sample_maps_script_reproduces_the_committed_files(tmp_path: Path) -> None:
-    subprocess.run([sys.executable, str(REPO / "scripts" / "make_sample_maps.py"),
-                    "--out", str(tmp_path)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "make_sample_maps.py"), "--out", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
     committed = REPO / "examples" / "maps"
-    for name in ("sample_room.yaml", "sample_room.pgm", "sample_smoke.asc", "room.json",
-                 "turtlebot3.json", "flatland-crossing.json"):
+    for name in (
+        "sample_room.yaml",
+        "sample_room.pgm",
+        "sample_smoke.asc",
+        "room.json",
+        "turtlebot3.json",
+        "flatland-crossing.json",
+    ):
         assert (tmp_path / name).read_bytes() == (committed / name).read_bytes(), name
 
 
@@ -92,8 +100,9 @@ def test_write_then_read_gives_the_same_grid(tmp_path: Path) -> None:
     rng = np.random.default_rng(7)
     walls = rng.random((13, 21)) < 0.3
     unknown = (rng.random((13, 21)) < 0.2) & ~walls
-    write_ros_map(tmp_path / "m.yaml", walls, resolution=0.1, origin=(1.5, -2.0, 0.25),
-                  unknown=unknown)
+    write_ros_map(
+        tmp_path / "m.yaml", walls, resolution=0.1, origin=(1.5, -2.0, 0.25), unknown=unknown
+    )
     for reading in ("humble", "jazzy"):
         ros = load_ros_map(tmp_path / "m.yaml", reading=reading)
         np.testing.assert_array_equal(ros.cells == OCCUPIED, walls)
@@ -102,13 +111,26 @@ def test_write_then_read_gives_the_same_grid(tmp_path: Path) -> None:
         np.testing.assert_array_equal(ros.walls(), walls | unknown)
 
 
-def _one(pixel: tuple[int, ...], reading: str, *, mode: str = "trinary", negate: bool = False,
-         occupied: float = 0.65, free: float = 0.196) -> int:
+def _one(
+    pixel: tuple[int, ...],
+    reading: str,
+    *,
+    mode: str = "trinary",
+    negate: bool = False,
+    occupied: float = 0.65,
+    free: float = 0.196,
+) -> int:
     chans = np.array([[pixel]], dtype=np.uint8)
     has_alpha = len(pixel) in (2, 4)
-    out = classify_pixels(chans, has_alpha=has_alpha, mode=mode,  # type: ignore[arg-type]
-                          negate=negate, occupied_thresh=occupied, free_thresh=free,
-                          reading=reading)  # type: ignore[arg-type]
+    out = classify_pixels(
+        chans,
+        has_alpha=has_alpha,
+        mode=mode,  # type: ignore[arg-type]
+        negate=negate,
+        occupied_thresh=occupied,
+        free_thresh=free,
+        reading=reading,
+    )  # type: ignore[arg-type]
     return int(out[0, 0])
 
 
@@ -160,7 +182,9 @@ def test_crafted_png_through_the_file_reader(tmp_path: Path) -> None:
     Image.fromarray(rgba, "RGBA").save(tmp_path / "m.png")
     (tmp_path / "m.yaml").write_text(
         "image: m.png\nresolution: 1.0\norigin: [0, 0, 0]\nnegate: 0\n"
-        "occupied_thresh: 0.65\nfree_thresh: 0.196\n", encoding="utf-8")
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        encoding="utf-8",
+    )
     humble = load_ros_map(tmp_path / "m.yaml", reading="humble").cells
     jazzy = load_ros_map(tmp_path / "m.yaml", reading="jazzy").cells
     assert humble[0, 0] == OCCUPIED and jazzy[0, 0] == OCCUPIED
@@ -178,16 +202,30 @@ def _yaml(tmp_path: Path, body: str) -> Path:
 @pytest.mark.parametrize(
     ("body", "field"),
     [
-        ("image: m.pgm\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
-         "map.resolution"),
-        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\nnegate: 0\noccupied_thresh: 1.5\n"
-         "free_thresh: 0.2\n", "map.occupied_thresh"),
-        ("image: m.pgm\nresolution: 0.05\norigin: zero\nnegate: 0\noccupied_thresh: 0.65\n"
-         "free_thresh: 0.2\n", "map.origin"),
-        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\nnegate: 0\n"
-         "occupied_thresh: 0.65\nfree_thresh: 0.2\n", "map.mode"),
-        ("resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\n"
-         "free_thresh: 0.2\n", "map.image"),
+        (
+            "image: m.pgm\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+            "map.resolution",
+        ),
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: [0, 0]\nnegate: 0\noccupied_thresh: 1.5\n"
+            "free_thresh: 0.2\n",
+            "map.occupied_thresh",
+        ),
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: zero\nnegate: 0\noccupied_thresh: 0.65\n"
+            "free_thresh: 0.2\n",
+            "map.origin",
+        ),
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.2\n",
+            "map.mode",
+        ),
+        (
+            "resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\n"
+            "free_thresh: 0.2\n",
+            "map.image",
+        ),
         ("image: [unclosed\n", "map"),
     ],
 )
@@ -205,8 +243,11 @@ def test_image_path_instead_of_yaml_is_refused(tmp_path: Path) -> None:
 
 def test_missing_image_is_a_clear_error(tmp_path: Path) -> None:
     path = tmp_path / "m.yaml"
-    path.write_text("image: nothere.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\n"
-                    "occupied_thresh: 0.65\nfree_thresh: 0.2\n", encoding="utf-8")
+    path.write_text(
+        "image: nothere.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.2\n",
+        encoding="utf-8",
+    )
     with pytest.raises(ScenarioError, match="cannot read map image") as info:
         load_ros_map(path)
     assert info.value.field == "map.image"
@@ -215,8 +256,11 @@ def test_missing_image_is_a_clear_error(tmp_path: Path) -> None:
 def _map_with_image(tmp_path: Path, image: Image.Image, name: str) -> Path:
     image.save(tmp_path / name)
     path = tmp_path / "m.yaml"
-    path.write_text(f"image: {name}\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\n"
-                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n", encoding="utf-8")
+    path.write_text(
+        f"image: {name}\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        encoding="utf-8",
+    )
     return path
 
 

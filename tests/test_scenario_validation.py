@@ -22,8 +22,14 @@ def base(**changes: Any) -> dict[str, Any]:
     return sc
 
 
-def refuse(sc: dict[str, Any], *, field: str, says: list[str], code: str = "INVALID_SCENARIO",
-           kind: type[CaplanError] = ScenarioError) -> CaplanError:
+def refuse(
+    sc: dict[str, Any],
+    *,
+    field: str,
+    says: list[str],
+    code: str = "INVALID_SCENARIO",
+    kind: type[CaplanError] = ScenarioError,
+) -> CaplanError:
     """plan, prepare and predict all refuse ``sc`` with the same error."""
     with pytest.raises(kind) as caught:
         caplan.plan(sc)
@@ -45,24 +51,38 @@ def refuse(sc: dict[str, Any], *, field: str, says: list[str], code: str = "INVA
 
 
 def test_row_of_the_wrong_length() -> None:
-    refuse(base(grid={"walls": ["....", "...", "...."]}), field="grid.walls",
-           says=["row 1", "3 characters", "expected 4"])
+    refuse(
+        base(grid={"walls": ["....", "...", "...."]}),
+        field="grid.walls",
+        says=["row 1", "3 characters", "expected 4"],
+    )
 
 
-@pytest.mark.parametrize(("rows", "row", "col", "char"), [
-    (["....", "..x.", "...."], 1, 2, "x"),
-    (["#...", "....", "...."], 0, 0, "#"),
-    (["....", "....", "... "], 2, 3, " "),
-])
-def test_unknown_character_names_row_and_column(rows: list[str], row: int, col: int,
-                                                 char: str) -> None:
-    refuse(base(grid={"walls": rows}), field="grid.walls",
-           says=[f"row {row}", f"column {col}", f"'{char}'"])
+@pytest.mark.parametrize(
+    ("rows", "row", "col", "char"),
+    [
+        (["....", "..x.", "...."], 1, 2, "x"),
+        (["#...", "....", "...."], 0, 0, "#"),
+        (["....", "....", "... "], 2, 3, " "),
+    ],
+)
+def test_unknown_character_names_row_and_column(
+    rows: list[str], row: int, col: int, char: str
+) -> None:
+    refuse(
+        base(grid={"walls": rows}),
+        field="grid.walls",
+        says=[f"row {row}", f"column {col}", f"'{char}'"],
+    )
 
 
 def test_blocked_cell_outside_the_grid() -> None:
-    refuse(base(grid={"width": 4, "height": 3, "blocked": [[1, 1], [4, 0]]}),
-           field="grid.blocked[1]", code="OUTSIDE_GRID", says=["[4, 0]", "4x3"])
+    refuse(
+        base(grid={"width": 4, "height": 3, "blocked": [[1, 1], [4, 0]]}),
+        field="grid.blocked[1]",
+        code="OUTSIDE_GRID",
+        says=["[4, 0]", "4x3"],
+    )
 
 
 def test_walls_and_blocked_together_or_neither() -> None:
@@ -73,12 +93,23 @@ def test_walls_and_blocked_together_or_neither() -> None:
 # -- start and goal --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("key", "cell"), [
-    ("start", [4, 0]), ("start", [0, 3]), ("start", [-1, 0]), ("goal", [0, -2]), ("goal", [9, 9]),
-])
+@pytest.mark.parametrize(
+    ("key", "cell"),
+    [
+        ("start", [4, 0]),
+        ("start", [0, 3]),
+        ("start", [-1, 0]),
+        ("goal", [0, -2]),
+        ("goal", [9, 9]),
+    ],
+)
 def test_start_or_goal_outside_the_grid(key: str, cell: list[int]) -> None:
-    refuse(base(**{key: cell}), field=key, code="OUTSIDE_GRID",
-           says=[f"[{cell[0]}, {cell[1]}]", "outside", "4x3"])
+    refuse(
+        base(**{key: cell}),
+        field=key,
+        code="OUTSIDE_GRID",
+        says=[f"[{cell[0]}, {cell[1]}]", "outside", "4x3"],
+    )
 
 
 @pytest.mark.parametrize(("key", "code"), [("start", "START_OCCUPIED"), ("goal", "GOAL_OCCUPIED")])
@@ -99,8 +130,12 @@ def test_start_or_goal_on_an_obstacle_seed_at_t0(key: str, code: str) -> None:
 def test_start_on_a_hazard_at_t0() -> None:
     arrival: list[list[float | None]] = [[None] * 4 for _ in range(3)]
     arrival[0][0] = 0.4
-    refuse(base(hazards=[{"arrival": arrival, "per_step": 0.5}]), field="start",
-           code="START_OCCUPIED", says=["[0, 0]"])
+    refuse(
+        base(hazards=[{"arrival": arrival, "per_step": 0.5}]),
+        field="start",
+        code="START_OCCUPIED",
+        says=["[0, 0]"],
+    )
 
 
 def test_moved_goal_outside_or_on_a_wall() -> None:
@@ -113,17 +148,21 @@ def test_moved_goal_outside_or_on_a_wall() -> None:
 # -- obstacles -------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("rate", "says"), [
-    (0, ["greater than 0", "0"]),
-    (-0.5, ["greater than 0", "-0.5"]),
-    (math.nan, ["finite", "nan"]),
-    (math.inf, ["finite", "inf"]),
-    (-math.inf, ["finite", "-inf"]),
-    ("fast", ["number", "'fast'"]),
-])
+@pytest.mark.parametrize(
+    ("rate", "says"),
+    [
+        (0, ["greater than 0", "0"]),
+        (-0.5, ["greater than 0", "-0.5"]),
+        (math.nan, ["finite", "nan"]),
+        (math.inf, ["finite", "inf"]),
+        (-math.inf, ["finite", "-inf"]),
+        ("fast", ["number", "'fast'"]),
+    ],
+)
 def test_bad_rate(rate: Any, says: list[str]) -> None:
-    refuse(base(obstacles=[{"cells": [[2, 0]], "rate": rate}]), field="obstacles[0].rate",
-           says=says)
+    refuse(
+        base(obstacles=[{"cells": [[2, 0]], "rate": rate}]), field="obstacles[0].rate", says=says
+    )
 
 
 def test_bad_rate_of_an_added_obstacle() -> None:
@@ -132,92 +171,148 @@ def test_bad_rate_of_an_added_obstacle() -> None:
 
 
 def test_empty_seed() -> None:
-    refuse(base(obstacles=[{"cells": [[2, 0]], "rate": 1}, {"cells": [], "rate": 1}]),
-           field="obstacles[1].cells", says=["at least 1"])
+    refuse(
+        base(obstacles=[{"cells": [[2, 0]], "rate": 1}, {"cells": [], "rate": 1}]),
+        field="obstacles[1].cells",
+        says=["at least 1"],
+    )
 
 
 def test_seed_outside_the_grid() -> None:
-    refuse(base(obstacles=[{"cells": [[2, 0], [9, 9]], "rate": 1}]),
-           field="obstacles[0].cells[1]", code="OUTSIDE_GRID", says=["[9, 9]", "4x3"])
+    refuse(
+        base(obstacles=[{"cells": [[2, 0], [9, 9]], "rate": 1}]),
+        field="obstacles[0].cells[1]",
+        code="OUTSIDE_GRID",
+        says=["[9, 9]", "4x3"],
+    )
     ev = {"at": 1, "type": "add_obstacle", "obstacle": {"cells": [[-1, 0]], "rate": 1}}
-    refuse(base(events=[ev]), field="events[0].obstacle.cells[0]", code="OUTSIDE_GRID",
-           says=["[-1, 0]"])
+    refuse(
+        base(events=[ev]),
+        field="events[0].obstacle.cells[0]",
+        code="OUTSIDE_GRID",
+        says=["[-1, 0]"],
+    )
 
 
 # -- plugins ---------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("changes", "field"), [
-    ({"obstacles": [{"cells": [[2, 0]], "rate": 1, "neighborhood": "hexagonal"}]},
-     "obstacles[0].neighborhood.name"),
-    ({"robot": {"neighborhood": {"name": "hexagonal", "range": 2}}}, "robot.neighborhood.name"),
-    ({"planner": {"heuristic": "hexagonal"}}, "planner.heuristic.name"),
-    ({"planner": {"step_policy": "hexagonal"}}, "planner.step_policy.name"),
-])
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        (
+            {"obstacles": [{"cells": [[2, 0]], "rate": 1, "neighborhood": "hexagonal"}]},
+            "obstacles[0].neighborhood.name",
+        ),
+        ({"robot": {"neighborhood": {"name": "hexagonal", "range": 2}}}, "robot.neighborhood.name"),
+        ({"planner": {"heuristic": "hexagonal"}}, "planner.heuristic.name"),
+        ({"planner": {"step_policy": "hexagonal"}}, "planner.step_policy.name"),
+    ],
+)
 def test_unknown_plugin(changes: dict[str, Any], field: str) -> None:
-    err = refuse(base(**changes), field=field, code="UNKNOWN_PLUGIN", kind=UnknownPluginError,
-                 says=["'hexagonal'", "known:"])
+    err = refuse(
+        base(**changes),
+        field=field,
+        code="UNKNOWN_PLUGIN",
+        kind=UnknownPluginError,
+        says=["'hexagonal'", "known:"],
+    )
     assert isinstance(err, CaplanError)
 
 
 def test_unknown_planner_name() -> None:
-    refuse(base(planner={"name": "dijkstra"}), field="planner.name", says=["'dijkstra'"],
-           code="UNKNOWN_PLUGIN")
+    refuse(
+        base(planner={"name": "dijkstra"}),
+        field="planner.name",
+        says=["'dijkstra'"],
+        code="UNKNOWN_PLUGIN",
+    )
     with pytest.raises(ScenarioError) as caught:
         caplan.plan(base(), planner="dijkstra")
     assert caught.value.field == "planner.name" and "'dijkstra'" in caught.value.message
 
 
-@pytest.mark.parametrize(("hood", "field", "says"), [
-    ({"name": "custom", "offsets": [[1, 0], [0, 0]]}, "robot.neighborhood.offsets", ["[0, 0]"]),
-    ({"name": "custom", "offsets": []}, "robot.neighborhood.offsets", ["at least 1"]),
-    ({"name": "moore", "range": 0}, "robot.neighborhood.range", ["greater than or equal to 1"]),
-    ({"name": "von_neumann", "radius": 2}, "robot.neighborhood.radius", ["Extra", "got 2"]),
-])
+@pytest.mark.parametrize(
+    ("hood", "field", "says"),
+    [
+        ({"name": "custom", "offsets": [[1, 0], [0, 0]]}, "robot.neighborhood.offsets", ["[0, 0]"]),
+        ({"name": "custom", "offsets": []}, "robot.neighborhood.offsets", ["at least 1"]),
+        ({"name": "moore", "range": 0}, "robot.neighborhood.range", ["greater than or equal to 1"]),
+        ({"name": "von_neumann", "radius": 2}, "robot.neighborhood.radius", ["Extra", "got 2"]),
+    ],
+)
 def test_bad_plugin_parameters(hood: dict[str, Any], field: str, says: list[str]) -> None:
     refuse(base(robot={"neighborhood": hood}), field=field, says=says)
 
 
-@pytest.mark.parametrize(("planner", "heuristic", "cost"), [
-    ("adaptive", "manhattan", "length"),
-    ("exact_length", "manhattan", "length"),
-    ("exact_time", "octile", "steps"),
-    ("exact_time", "euclidean", "steps"),
-    ("exact_time", "manhattan", "steps"),
-])
-def test_inadmissible_heuristic_refused_unless_allowed(planner: str, heuristic: str,
-                                                        cost: str) -> None:
+@pytest.mark.parametrize(
+    ("planner", "heuristic", "cost"),
+    [
+        ("adaptive", "manhattan", "length"),
+        ("exact_length", "manhattan", "length"),
+        ("exact_time", "octile", "steps"),
+        ("exact_time", "euclidean", "steps"),
+        ("exact_time", "manhattan", "steps"),
+    ],
+)
+def test_inadmissible_heuristic_refused_unless_allowed(
+    planner: str, heuristic: str, cost: str
+) -> None:
     spec: dict[str, Any] = {"name": planner, "heuristic": heuristic}
-    err = refuse(base(planner=spec), field="planner.heuristic",
-                 says=[f"'{heuristic}'", "not admissible", cost, "allow_inadmissible"])
+    err = refuse(
+        base(planner=spec),
+        field="planner.heuristic",
+        says=[f"'{heuristic}'", "not admissible", cost, "allow_inadmissible"],
+    )
     assert "factor" in err.message
     spec["allow_inadmissible"] = True
     assert caplan.plan(base(planner=spec)).status == "reached"
 
 
 def test_admissible_heuristics_accepted() -> None:
-    for planner, heuristic in [("adaptive", "octile"), ("exact_time", "chebyshev"),
-                               ("exact_length", "euclidean"), ("exact_time", "zero")]:
+    for planner, heuristic in [
+        ("adaptive", "octile"),
+        ("exact_time", "chebyshev"),
+        ("exact_length", "euclidean"),
+        ("exact_time", "zero"),
+    ]:
         sc = base(planner={"name": planner, "heuristic": heuristic})
         assert caplan.plan(sc).status == "reached"
     # Manhattan is exact for a 4-connected robot, for length and for steps alike.
     for planner in ("adaptive", "exact_time", "exact_length"):
-        sc = base(planner={"name": planner, "heuristic": "manhattan"},
-                  robot={"neighborhood": "von_neumann"})
+        sc = base(
+            planner={"name": planner, "heuristic": "manhattan"},
+            robot={"neighborhood": "von_neumann"},
+        )
         assert caplan.plan(sc).status == "reached"
 
 
 # -- times -----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("changes", "field"), [
-    ({"obstacles": [{"cells": [[2, 0]], "rate": 1, "appears_at": -1}]}, "obstacles[0].appears_at"),
-    ({"events": [{"at": -1, "type": "move_goal", "goal": [0, 2]}]}, "events[0].at"),
-    ({"events": [{"at": -3, "type": "add_obstacle", "obstacle": {"cells": [[2, 0]], "rate": 1}}]},
-     "events[0].at"),
-    ({"limits": {"max_time": -5}}, "limits.max_time"),
-    ({"obstacles": [{"cells": [[2, 0]], "rate": 1, "max_extent": -1}]}, "obstacles[0].max_extent"),
-])
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        (
+            {"obstacles": [{"cells": [[2, 0]], "rate": 1, "appears_at": -1}]},
+            "obstacles[0].appears_at",
+        ),
+        ({"events": [{"at": -1, "type": "move_goal", "goal": [0, 2]}]}, "events[0].at"),
+        (
+            {
+                "events": [
+                    {"at": -3, "type": "add_obstacle", "obstacle": {"cells": [[2, 0]], "rate": 1}}
+                ]
+            },
+            "events[0].at",
+        ),
+        ({"limits": {"max_time": -5}}, "limits.max_time"),
+        (
+            {"obstacles": [{"cells": [[2, 0]], "rate": 1, "max_extent": -1}]},
+            "obstacles[0].max_extent",
+        ),
+    ],
+)
 def test_negative_times(changes: dict[str, Any], field: str) -> None:
     refuse(base(**changes), field=field, says=["greater than or equal to"])
 
@@ -229,17 +324,24 @@ def test_predict_at_a_negative_time() -> None:
 
 
 def test_events_beyond_max_time() -> None:
-    sc = base(limits={"max_time": 10},
-              events=[{"at": 3, "type": "move_goal", "goal": [0, 2]},
-                      {"at": 11, "type": "move_goal", "goal": [0, 2]}])
+    sc = base(
+        limits={"max_time": 10},
+        events=[
+            {"at": 3, "type": "move_goal", "goal": [0, 2]},
+            {"at": 11, "type": "move_goal", "goal": [0, 2]},
+        ],
+    )
     refuse(sc, field="events[1].at", says=["t=11", "max_time=10"])
     sc["events"][1]["at"] = 10
     caplan.plan(sc)
 
 
 def test_added_obstacle_appears_when_its_event_happens() -> None:
-    ev = {"at": 4, "type": "add_obstacle",
-          "obstacle": {"cells": [[2, 0]], "rate": 1, "appears_at": 2}}
+    ev = {
+        "at": 4,
+        "type": "add_obstacle",
+        "obstacle": {"cells": [[2, 0]], "rate": 1, "appears_at": 2},
+    }
     refuse(base(events=[ev]), field="events[0].obstacle.appears_at", says=["at=4", "2"])
 
 

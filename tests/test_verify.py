@@ -15,8 +15,11 @@ from caplan.verify import first_collision, illegal_move, verify
 
 
 def cases(n: int) -> settings:
-    return settings(max_examples=n, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+    return settings(
+        max_examples=n,
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    )
 
 
 @st.composite
@@ -63,9 +66,14 @@ def test_illegal_move_agrees_with_the_checker(sc: dict[str, Any], data: st.DataO
     world = caplan.prepare(sc)
     offsets = world.moves.offsets
     allowed = {(0, 0), *offsets_of(sc["robot"]["neighborhood"])}
-    expected = next((t for t in range(1, len(traj))
-                     if (traj[t][0] - traj[t - 1][0], traj[t][1] - traj[t - 1][1]) not in allowed),
-                    None)
+    expected = next(
+        (
+            t
+            for t in range(1, len(traj))
+            if (traj[t][0] - traj[t - 1][0], traj[t][1] - traj[t - 1][1]) not in allowed
+        ),
+        None,
+    )
     assert illegal_move(traj, offsets) == expected
 
 

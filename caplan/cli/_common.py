@@ -53,8 +53,9 @@ def read_json(path: str | Path, what: str = "scenario") -> Any:
         ) from None
 
 
-def read_map(path: str | Path, *, ros_thresholds: str = "humble",
-             unknown: str = "wall") -> dict[str, Any]:
+def read_map(
+    path: str | Path, *, ros_thresholds: str = "humble", unknown: str = "wall"
+) -> dict[str, Any]:
     """A scenario ``grid`` object from a map file: a ROS map YAML or a MovingAI ``.map``.
 
     A ROS map keeps its ``resolution`` and ``origin``; its unknown cells become walls unless
@@ -66,11 +67,12 @@ def read_map(path: str | Path, *, ros_thresholds: str = "humble",
         from caplan.rosmap import READINGS, UnknownAs, load_ros_map
 
         if ros_thresholds not in READINGS:
-            raise ScenarioError(f"--ros-thresholds is one of {', '.join(READINGS)}, got "
-                                f"{ros_thresholds!r}", field="ros_thresholds")
+            raise ScenarioError(
+                f"--ros-thresholds is one of {', '.join(READINGS)}, got {ros_thresholds!r}",
+                field="ros_thresholds",
+            )
         if unknown not in ("wall", "free"):
-            raise ScenarioError(f"--unknown is 'wall' or 'free', got {unknown!r}",
-                                field="unknown")
+            raise ScenarioError(f"--unknown is 'wall' or 'free', got {unknown!r}", field="unknown")
         ros = load_ros_map(path, reading=ros_thresholds)
         return ros.grid(cast("UnknownAs", unknown))
     return {"walls": read_movingai_map(path)}
@@ -104,8 +106,9 @@ def read_scenario_file(
         if not ref.is_absolute():
             ref = Path(path).parent / ref
         if key == "ros" and ref.suffix.lower() not in _ROS_SUFFIXES + _IMAGE_SUFFIXES:
-            raise ScenarioError(f"grid.ros must name a map YAML file, got {grid[key]!r}",
-                                field="grid.ros")
+            raise ScenarioError(
+                f"grid.ros must name a map YAML file, got {grid[key]!r}", field="grid.ros"
+            )
         rest = {k: v for k, v in grid.items() if k != key}
         loaded = read_map(ref, **opts) if key == "ros" else {"walls": read_movingai_map(ref)}
         data["grid"] = {**loaded, **rest}
@@ -128,36 +131,58 @@ class HazardOptions:
 
 def add_map_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--map", dest="map_path", metavar="FILE",
+        "--map",
+        dest="map_path",
+        metavar="FILE",
         help="the grid from a map file: a ROS map YAML (map.yaml, with its PGM/PNG) or a "
-        "MovingAI .map; replaces scenario.grid")
+        "MovingAI .map; replaces scenario.grid",
+    )
     parser.add_argument(
-        "--ros-thresholds", choices=("humble", "jazzy"), default="humble",
+        "--ros-thresholds",
+        choices=("humble", "jazzy"),
+        default="humble",
         help="how a ROS map's pixels meet its thresholds: humble = ROS 1 and ROS 2 up to "
         "Humble (mean of channels, strict > and <); jazzy = later nav2 (grey, inclusive >= "
-        "and <=, alpha < 255 unknown). Default humble")
+        "and <=, alpha < 255 unknown). Default humble",
+    )
     parser.add_argument(
-        "--unknown", choices=("wall", "free"), default="wall",
-        help="what a ROS map's unknown cells are (default wall, the safe side)")
+        "--unknown",
+        choices=("wall", "free"),
+        default="wall",
+        help="what a ROS map's unknown cells are (default wall, the safe side)",
+    )
 
 
 def add_hazard_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--hazard", action="append", default=[], metavar="FILE",
+        "--hazard",
+        action="append",
+        default=[],
+        metavar="FILE",
         help="an arrival-time raster (ESRI ASCII .asc, or GeoTIFF .tif with caplan[geo]) to "
-        "add as a hazard; repeatable, the options below apply to each")
+        "add as a hazard; repeatable, the options below apply to each",
+    )
     parser.add_argument(
-        "--hazard-unit", choices=tuple(HAZARD_UNITS), default=None,
+        "--hazard-unit",
+        choices=tuple(HAZARD_UNITS),
+        default=None,
         help="the unit the raster's times are written in (FARSITE: min, LISFLOOD-FP: h, "
-        "ELMFIRE: s); lets --per-step carry its own unit and gives each step its seconds")
+        "ELMFIRE: s); lets --per-step carry its own unit and gives each step its seconds",
+    )
     parser.add_argument(
-        "--per-step", default="1", metavar="DT[UNIT]",
+        "--per-step",
+        default="1",
+        metavar="DT[UNIT]",
         help="how long one time step lasts: a number in the raster's unit (0.5), or with a "
-        "unit of its own (30s, 0.5min, 0.01h; needs --hazard-unit). Default 1")
+        "unit of its own (30s, 0.5min, 0.01h; needs --hazard-unit). Default 1",
+    )
     parser.add_argument(
-        "--hazard-offset", default=None, metavar="DX,DY",
+        "--hazard-offset",
+        default=None,
+        metavar="DX,DY",
         help="place a raster smaller than the map with its first (north) row and column at "
-        "map cell [DX, DY]; map cells outside it are never reached")
+        "map cell [DX, DY]; map cells outside it are never reached",
+    )
 
 
 _PER_STEP = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(s|min|h)?\s*$")
@@ -172,7 +197,9 @@ def hazard_options(args: argparse.Namespace) -> HazardOptions:
     if not match:
         raise ScenarioError(
             f"--per-step must be a number > 0, optionally with a unit s, min or h (e.g. 0.5 or "
-            f"30s), got {text!r}", field="per_step")
+            f"30s), got {text!r}",
+            field="per_step",
+        )
     value, own_unit = float(match.group(1)), match.group(2)
     if not (math.isfinite(value) and value > 0):
         raise ScenarioError(f"--per-step must be > 0, got {text!r}", field="per_step")
@@ -181,7 +208,8 @@ def hazard_options(args: argparse.Namespace) -> HazardOptions:
             raise ScenarioError(
                 f"--per-step {text} has a unit but the raster's is not known; add "
                 "--hazard-unit s|min|h (the unit the raster's times are written in)",
-                field="per_step")
+                field="per_step",
+            )
         value = value * HAZARD_UNITS[own_unit] / HAZARD_UNITS[unit]
     offset = None
     raw = getattr(args, "hazard_offset", None)
@@ -190,11 +218,14 @@ def hazard_options(args: argparse.Namespace) -> HazardOptions:
         try:
             dx, dy = (int(p) for p in parts)
         except ValueError:
-            raise ScenarioError(f"--hazard-offset is DX,DY in whole cells (e.g. 10,5), got "
-                                f"{raw!r}", field="hazard_offset") from None
+            raise ScenarioError(
+                f"--hazard-offset is DX,DY in whole cells (e.g. 10,5), got {raw!r}",
+                field="hazard_offset",
+            ) from None
         if dx < 0 or dy < 0:
-            raise ScenarioError(f"--hazard-offset must be >= 0 in both axes, got {raw!r}",
-                                field="hazard_offset")
+            raise ScenarioError(
+                f"--hazard-offset must be >= 0 in both axes, got {raw!r}", field="hazard_offset"
+            )
         offset = (dx, dy)
     seconds = None if unit is None else value * HAZARD_UNITS[unit]
     return HazardOptions(files, unit, value, offset, seconds)
@@ -209,8 +240,11 @@ def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
         w, h = grid.get("width"), grid.get("height")
         if isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0:
             return h, w
-    raise ScenarioError("a hazard raster needs the scenario's grid size: give grid.walls, "
-                        "grid.width and grid.height, or --map", field="grid")
+    raise ScenarioError(
+        "a hazard raster needs the scenario's grid size: give grid.walls, "
+        "grid.width and grid.height, or --map",
+        field="grid",
+    )
 
 
 def _read_raster(path: str) -> Any:
@@ -245,23 +279,28 @@ def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, An
                 raise ScenarioError(
                     f"{name} is {cols} x {rows} cells but the map is {width} x {height}; caplan "
                     "does not resample (give --hazard-offset DX,DY to place a smaller raster)",
-                    field="hazard")
+                    field="hazard",
+                )
         else:
             dx, dy = options.offset
             if dx + cols > width or dy + rows > height:
                 raise ScenarioError(
                     f"{name} ({cols} x {rows}) at offset {dx},{dy} reaches column "
                     f"{dx + cols - 1}, row {dy + rows - 1}, outside the {width} x {height} map",
-                    field="hazard_offset")
+                    field="hazard_offset",
+                )
             full: list[list[float | None]] = [[None] * width for _ in range(height)]
             for r, row in enumerate(arrival):
-                full[dy + r][dx:dx + cols] = row
+                full[dy + r][dx : dx + cols] = row
             arrival = full
         if isinstance(resolution, int | float) and not math.isclose(
-                raster.cellsize, float(resolution), rel_tol=1e-6):
+            raster.cellsize, float(resolution), rel_tol=1e-6
+        ):
             raise ScenarioError(
                 f"{name}: cells are {raster.cellsize:g} wide but the map's resolution is "
-                f"{resolution:g}; caplan does not resample", field="hazard")
+                f"{resolution:g}; caplan does not resample",
+                field="hazard",
+            )
         hazards.append({"id": Path(name).stem, "arrival": arrival, "per_step": options.per_step})
     return {**data, "hazards": hazards}
 

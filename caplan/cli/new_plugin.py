@@ -27,12 +27,17 @@ _NAME_RE = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", metavar="NAME",
-                        help="the plugin's name, as scenarios will write it (lowercase, digits, _)")
-    parser.add_argument("--kind", required=True, choices=sorted(KINDS),
-                        help="which kind of plugin to write")
-    parser.add_argument("--dir", default=".",
-                        help="where to create the package folder caplan-NAME (default: here)")
+    parser.add_argument(
+        "name",
+        metavar="NAME",
+        help="the plugin's name, as scenarios will write it (lowercase, digits, _)",
+    )
+    parser.add_argument(
+        "--kind", required=True, choices=sorted(KINDS), help="which kind of plugin to write"
+    )
+    parser.add_argument(
+        "--dir", default=".", help="where to create the package folder caplan-NAME (default: here)"
+    )
 
 
 PYPROJECT = """\
@@ -218,7 +223,7 @@ def test_a_scenario_plans_with_it() -> None:
 '''
 
 CONTRACT_TESTS = {
-    "heuristic": '''\
+    "heuristic": """\
 Cost = Literal["length", "steps"]
 COSTS: tuple[Cost, ...] = ("length", "steps")
 
@@ -229,26 +234,36 @@ COSTS: tuple[Cost, ...] = ("length", "steps")
 def test_contract(params: dict[str, object], robot: str, cost: Cost) -> None:
     # Admissible (never overestimates) for these robots and costs, on random walled grids.
     check_heuristic($cls, params, robot=robot, cost=cost)
-''',
-    "neighborhood": '''\
+""",
+    "neighborhood": """\
 @pytest.mark.parametrize("params", example_params($cls))
 def test_contract(params: dict[str, object]) -> None:
     check_neighborhood($cls, params)
-''',
-    "step_policy": '''\
+""",
+    "step_policy": """\
 @pytest.mark.parametrize("params", example_params($cls))
 def test_contract(params: dict[str, object]) -> None:
     check_step_policy($cls, params)
-''',
+""",
 }
 
 _KIND_TEXT = {
-    "heuristic": (HEURISTIC, "check_heuristic", '"planner": {"heuristic": {"name": "$name", '
-                  '"weight": 0.9}}'),
-    "neighborhood": (NEIGHBORHOOD, "check_neighborhood", '"obstacles": [{"cells": [[8, 6]], '
-                     '"rate": 0.25, "neighborhood": {"name": "$name", "range": 2}}]'),
-    "step_policy": (STEP_POLICY, "check_step_policy", '"planner": {"step_policy": {"name": '
-                    '"$name", "max_steps": 8}}'),
+    "heuristic": (
+        HEURISTIC,
+        "check_heuristic",
+        '"planner": {"heuristic": {"name": "$name", "weight": 0.9}}',
+    ),
+    "neighborhood": (
+        NEIGHBORHOOD,
+        "check_neighborhood",
+        '"obstacles": [{"cells": [[8, 6]], '
+        '"rate": 0.25, "neighborhood": {"name": "$name", "range": 2}}]',
+    ),
+    "step_policy": (
+        STEP_POLICY,
+        "check_step_policy",
+        '"planner": {"step_policy": {"name": "$name", "max_steps": 8}}',
+    ),
 }
 
 
@@ -290,8 +305,14 @@ def files(name: str, kind: str) -> dict[str, str]:
     dist = "caplan-" + name.replace("_", "-")
     module = "caplan_" + name
     values = {
-        "name": name, "cls": cls, "dist": dist, "module": module, "group": group, "base": base,
-        "kind": kind.replace("_", " "), "check": check,
+        "name": name,
+        "cls": cls,
+        "dist": dist,
+        "module": module,
+        "group": group,
+        "base": base,
+        "kind": kind.replace("_", " "),
+        "check": check,
         "description": f"A caplan {kind.replace('_', ' ')} plugin: {name}.",
     }
     values["usage"] = Template(usage).substitute(values)
@@ -336,9 +357,11 @@ def run(args: argparse.Namespace) -> int:
         if (plugin.entry.group, plugin.entry.name) == (group, name) and (
             plugin.entry.distribution == BUILTIN_DISTRIBUTION
         ):
-            raise _refuse(f"caplan already has a built-in {kind} called {name!r}; pick another "
-                          "name (a second one would be listed as a duplicate and never used)",
-                          "NAME")
+            raise _refuse(
+                f"caplan already has a built-in {kind} called {name!r}; pick another "
+                "name (a second one would be listed as a duplicate and never used)",
+                "NAME",
+            )
     root = Path(args.dir) / ("caplan-" + name.replace("_", "-"))
     if root.exists():
         raise _refuse(f"{root} already exists; remove it or choose another --dir", "--dir")

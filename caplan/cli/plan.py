@@ -32,16 +32,27 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", choices=PLANNERS, help="override scenario.planner.name")
     add_map_arguments(parser)
     add_hazard_arguments(parser)
-    parser.add_argument("--format", choices=_FORMATS, default="json",
-                        help="output format (default json, the result of SPEC section 6)")
     parser.add_argument(
-        "--step-seconds", type=float, default=None, metavar="S",
+        "--format",
+        choices=_FORMATS,
+        default="json",
+        help="output format (default json, the result of SPEC section 6)",
+    )
+    parser.add_argument(
+        "--step-seconds",
+        type=float,
+        default=None,
+        metavar="S",
         help="seconds one time step lasts, for csv/geojson/ros-path times and stamps (default: "
-        "--per-step in --hazard-unit when both are known, else 1)")
+        "--per-step in --hazard-unit when both are known, else 1)",
+    )
     parser.add_argument(
-        "--start-time", default=None, metavar="ISO8601",
+        "--start-time",
+        default=None,
+        metavar="ISO8601",
         help="wall-clock time of step 0 (e.g. 2026-07-01T12:00:00Z): absolute ROS stamps and "
-        "ISO times in GeoJSON; default: times count from 0")
+        "ISO times in GeoJSON; default: times count from 0",
+    )
     parser.add_argument("-o", "--output", help="also write the output to this file")
     parser.add_argument("--timeout", type=float, default=None, help="planning deadline, seconds")
 
@@ -52,8 +63,10 @@ def _start_time(text: str | None) -> datetime | None:
     try:
         return datetime.fromisoformat(text)
     except ValueError:
-        raise ScenarioError(f"--start-time must be an ISO 8601 time such as "
-                            f"2026-07-01T12:00:00Z, got {text!r}", field="start_time") from None
+        raise ScenarioError(
+            f"--start-time must be an ISO 8601 time such as 2026-07-01T12:00:00Z, got {text!r}",
+            field="start_time",
+        ) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,10 +76,12 @@ def run(args: argparse.Namespace) -> int:
 
     hazards = hazard_options(args)
     if args.step_seconds is not None and not 0 < args.step_seconds < float("inf"):
-        raise ScenarioError(f"--step-seconds must be a number > 0, got {args.step_seconds}",
-                            field="step_seconds")
-    data = read_scenario_file(args.scenario, args.map_path,
-                              ros_thresholds=args.ros_thresholds, unknown=args.unknown)
+        raise ScenarioError(
+            f"--step-seconds must be a number > 0, got {args.step_seconds}", field="step_seconds"
+        )
+    data = read_scenario_file(
+        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
+    )
     data = inline_hazards(data, hazards)
     start = _start_time(args.start_time)
     scenario = load_scenario(data)
@@ -75,7 +90,12 @@ def run(args: argparse.Namespace) -> int:
         emit_json(result.model_dump(mode="json"), args.output)
         return 0
     step = args.step_seconds if args.step_seconds is not None else hazards.step_seconds
-    text = export_result(result, args.format, georef=Georef.from_grid(scenario.grid),
-                         step_seconds=1.0 if step is None else step, start_time=start)
+    text = export_result(
+        result,
+        args.format,
+        georef=Georef.from_grid(scenario.grid),
+        step_seconds=1.0 if step is None else step,
+        start_time=start,
+    )
     emit_text(text, args.output)
     return 0

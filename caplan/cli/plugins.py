@@ -154,8 +154,14 @@ def _check_one(plugin: LoadedPlugin) -> list[dict[str, str]]:
 
             attempt(f"step_policy {_short(params)}", policy)
         else:  # a group this caplan has no check for yet
-            rows.append({**base, "check": "contract", "outcome": "skipped",
-                         "result": "skipped: no check for this group"})
+            rows.append(
+                {
+                    **base,
+                    "check": "contract",
+                    "outcome": "skipped",
+                    "result": "skipped: no check for this group",
+                }
+            )
     return rows
 
 

@@ -29,8 +29,9 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     hazards = hazard_options(args)
-    scenario = read_scenario_file(args.scenario, args.map_path,
-                                  ros_thresholds=args.ros_thresholds, unknown=args.unknown)
+    scenario = read_scenario_file(
+        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
+    )
     scenario = inline_hazards(scenario, hazards)
     occupied = predict(scenario, args.at)
     emit_json({"time": args.at, "occupied": walls_rows(occupied)}, args.output)

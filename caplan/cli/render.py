@@ -20,20 +20,36 @@ FORMATS = (".png", ".gif")
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="scenario JSON file")
-    parser.add_argument("-o", "--output", required=True,
-                        help="image to write; its suffix chooses the format: .png or .gif")
+    parser.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="image to write; its suffix chooses the format: .png or .gif",
+    )
     parser.add_argument("--planner", choices=PLANNERS, help="override scenario.planner.name")
-    parser.add_argument("--compare", metavar="A,B,...",
-                        help="draw several planners' routes on one figure, e.g. "
-                        "adaptive,exact_time,exact_length")
-    parser.add_argument("--at", type=int, metavar="T",
-                        help="PNG only: the state at time step T (occupied cells, robot, "
-                        "trajectory so far)")
-    parser.add_argument("--frames", type=int, default=200,
-                        help="GIF only: at most this many frames; longer runs are subsampled "
-                        "(default 200)")
-    parser.add_argument("--width", type=int, default=None,
-                        help="image width in pixels (default 800 for PNG, 640 for GIF)")
+    parser.add_argument(
+        "--compare",
+        metavar="A,B,...",
+        help="draw several planners' routes on one figure, e.g. adaptive,exact_time,exact_length",
+    )
+    parser.add_argument(
+        "--at",
+        type=int,
+        metavar="T",
+        help="PNG only: the state at time step T (occupied cells, robot, trajectory so far)",
+    )
+    parser.add_argument(
+        "--frames",
+        type=int,
+        default=200,
+        help="GIF only: at most this many frames; longer runs are subsampled (default 200)",
+    )
+    parser.add_argument(
+        "--width",
+        type=int,
+        default=None,
+        help="image width in pixels (default 800 for PNG, 640 for GIF)",
+    )
     parser.add_argument("--map", dest="map_path", help="a MovingAI .map file to use as the grid")
     parser.add_argument("--timeout", type=float, default=None, help="planning deadline, seconds")
 
@@ -75,8 +91,9 @@ def run(args: argparse.Namespace) -> int:
             field="output",
         )
     if args.at is not None and suffix == ".gif":
-        raise ScenarioError("--at draws one moment; write it to a .png (a GIF shows every "
-                            "moment)", field="at")
+        raise ScenarioError(
+            "--at draws one moment; write it to a .png (a GIF shows every moment)", field="at"
+        )
     if args.compare and args.planner:
         raise ScenarioError("give either --planner or --compare, not both", field="compare")
     if args.width is not None and not 200 <= args.width <= 4000:
@@ -92,15 +109,29 @@ def run(args: argparse.Namespace) -> int:
         if suffix == ".png":
             from caplan.render import render_png
 
-            image = render_png(scenario, planner=args.planner, compare=compare, at=args.at,
-                               name=name or Path(args.scenario).stem, timeout=args.timeout,
-                               width_px=args.width or 800, progress=bar)
+            image = render_png(
+                scenario,
+                planner=args.planner,
+                compare=compare,
+                at=args.at,
+                name=name or Path(args.scenario).stem,
+                timeout=args.timeout,
+                width_px=args.width or 800,
+                progress=bar,
+            )
         else:
             from caplan.render import render_gif
 
-            image = render_gif(scenario, planner=args.planner, compare=compare,
-                               max_frames=args.frames, name=name or Path(args.scenario).stem,
-                               timeout=args.timeout, width_px=args.width or 640, progress=bar)
+            image = render_gif(
+                scenario,
+                planner=args.planner,
+                compare=compare,
+                max_frames=args.frames,
+                name=name or Path(args.scenario).stem,
+                timeout=args.timeout,
+                width_px=args.width or 640,
+                progress=bar,
+            )
     finally:
         bar.close()
     try:

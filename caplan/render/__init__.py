@@ -91,8 +91,16 @@ def render_png(
     from caplan.render.figure import draw_figure
 
     _check_at(at)
-    scene = _scene(scenario, planner, compare, name=name, registry=registry, limits=limits,
-                   timeout=timeout, progress=progress)
+    scene = _scene(
+        scenario,
+        planner,
+        compare,
+        name=name,
+        registry=registry,
+        limits=limits,
+        timeout=timeout,
+        progress=progress,
+    )
     with _DRAWING:
         return draw_figure(scene, at=at, width_px=width_px)
 
@@ -114,8 +122,16 @@ def render_gif(
     require_viz()
     from caplan.render.animate import draw_gif
 
-    scene = _scene(scenario, planner, compare, name=name, registry=registry, limits=limits,
-                   timeout=timeout, progress=progress)
+    scene = _scene(
+        scenario,
+        planner,
+        compare,
+        name=name,
+        registry=registry,
+        limits=limits,
+        timeout=timeout,
+        progress=progress,
+    )
     return draw_gif(scene, max_frames=max_frames, width_px=width_px, progress=progress)
 
 

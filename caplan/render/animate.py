@@ -66,8 +66,11 @@ class Palette:
 def _blend(colour: RGB, amount: float) -> RGB:
     """``colour`` mixed with white: ``amount`` 1 is the colour itself."""
     r, g, b = colour
-    return (round(255 - (255 - r) * amount), round(255 - (255 - g) * amount),
-            round(255 - (255 - b) * amount))
+    return (
+        round(255 - (255 - r) * amount),
+        round(255 - (255 - g) * amount),
+        round(255 - (255 - b) * amount),
+    )
 
 
 def _palette(scene: Scene) -> Palette:
@@ -161,14 +164,21 @@ class _Painter:
         line = max(2, self.cell // 2)
         current = active_interval(res, t)
         if current is not None and t < route.end_time:
-            ahead = current.plan[max(0, t - current.start_time):]
+            ahead = current.plan[max(0, t - current.start_time) :]
             if len(ahead) > 1:
-                draw.line([self.centre(c) for c in ahead], fill=self.palette.faint(i),
-                          width=max(1, line * 2 // 3))
+                draw.line(
+                    [self.centre(c) for c in ahead],
+                    fill=self.palette.faint(i),
+                    width=max(1, line * 2 // 3),
+                )
         done = res.trajectory[: min(t, route.end_time) + 1]
         if len(done) > 1:
-            draw.line([self.centre(c) for c in done], fill=self.palette.route(i), width=line,
-                      joint="curve")
+            draw.line(
+                [self.centre(c) for c in done],
+                fill=self.palette.route(i),
+                width=line,
+                joint="curve",
+            )
 
     def _markers(self, draw: ImageDraw.ImageDraw, t: int) -> None:
         scene = self.scene
@@ -178,8 +188,10 @@ class _Painter:
         gx, gy = self.centre(scene.goal_at(t))
         angles = np.linspace(-np.pi / 2, 1.5 * np.pi, 11)[:-1]
         radii = np.where(np.arange(10) % 2 == 0, r * 1.5, r * 0.6)
-        star = [(gx + float(a) * np.cos(b), gy + float(a) * np.sin(b)) for a, b in
-                zip(radii, angles, strict=True)]
+        star = [
+            (gx + float(a) * np.cos(b), gy + float(a) * np.sin(b))
+            for a, b in zip(radii, angles, strict=True)
+        ]
         draw.polygon(star, fill=_GOAL, outline=_INK)
         for ob in scene.obstacles:
             if ob.appears_at <= t:
@@ -198,8 +210,11 @@ class _Painter:
         width, height = self.size
         planners = " vs ".join(r.planner for r in scene.routes)
         draw.text((MARGIN, 6), f"{scene.name} | {planners}", fill=_INK, font=self.font)
-        news = [f"{o.id} appears (surprise)" for o in scene.obstacles
-                if o.surprise and o.appears_at <= t < o.appears_at + 8]
+        news = [
+            f"{o.id} appears (surprise)"
+            for o in scene.obstacles
+            if o.surprise and o.appears_at <= t < o.appears_at + 8
+        ]
         if t >= scene.end_time and len(scene.routes) == 1:
             news = [summary(scene.routes[0])]
         status = f"t = {t}" + (f"   {'; '.join(news)}" if news else "")
@@ -253,7 +268,16 @@ def draw_gif(
         if progress is not None:
             progress(n + 1, len(times))
     buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
-                   duration=durations, loop=0, optimize=False, disposal=1)
-    return RenderedImage(data=buf.getvalue(), size=painter.size, geometry=painter.geometry,
-                         frames=len(frames))
+    frames[0].save(
+        buf,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=durations,
+        loop=0,
+        optimize=False,
+        disposal=1,
+    )
+    return RenderedImage(
+        data=buf.getvalue(), size=painter.size, geometry=painter.geometry, frames=len(frames)
+    )

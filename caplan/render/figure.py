@@ -112,36 +112,85 @@ def draw_figure(
     for i, route in enumerate(scene.routes):
         label = f"{route.planner}: {summary(route)}" if compare else "executed trajectory"
         width = 2.4 + 2.6 * (len(scene.routes) - 1 - i)
-        handles.append(Line2D([], [], color=route_colour(route.planner, i), lw=width,
-                              label=label))
+        handles.append(Line2D([], [], color=route_colour(route.planner, i), lw=width, label=label))
     if not compare:
         colour = route_colour(scene.routes[0].planner)
-        handles.append(Line2D([], [], color=colour, lw=1.2, alpha=0.6, ls=(0, (2, 2)),
-                              label="current plan" if at is not None else "plan of each interval"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color=colour,
+                lw=1.2,
+                alpha=0.6,
+                ls=(0, (2, 2)),
+                label="current plan" if at is not None else "plan of each interval",
+            )
+        )
     route0 = scene.routes[0]
     shown_ticks = [t for t in time_ticks(route0.end_time) if at is None or t < at]
     if not compare and shown_ticks:
-        handles.append(Line2D([], [], ls="", marker="o", ms=3.2, mfc=INK, mec=INK,
-                              label="robot's position at time t"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="o",
+                ms=3.2,
+                mfc=INK,
+                mec=INK,
+                label="robot's position at time t",
+            )
+        )
     if any(r.result.intervals[1:] for r in scene.routes):
-        handles.append(Line2D([], [], ls="", marker="o", mfc="white", mec=INK, ms=6,
-                              label="replanning point"))
+        handles.append(
+            Line2D([], [], ls="", marker="o", mfc="white", mec=INK, ms=6, label="replanning point")
+        )
     if at is not None:
-        handles.append(Line2D([], [], ls="", marker="o", mfc=route_colour(scene.routes[0].planner),
-                              mec=INK, ms=9, label=f"robot at t={at}"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="o",
+                mfc=route_colour(scene.routes[0].planner),
+                mec=INK,
+                ms=9,
+                label=f"robot at t={at}",
+            )
+        )
     handles.append(Line2D([], [], ls="", marker="s", mfc="white", mec=INK, ms=8, label="start"))
     handles.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec=INK, ms=12, label="goal"))
     if len(scene.goals) > 1:
-        handles.append(Line2D([], [], ls="", marker="*", mfc="white", mec=INK, ms=12,
-                              label="goal before it moved"))
+        handles.append(
+            Line2D(
+                [], [], ls="", marker="*", mfc="white", mec=INK, ms=12, label="goal before it moved"
+            )
+        )
     handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.0, label="obstacle seed"))
     surprises = [o for o in scene.obstacles if o.surprise and (at is None or o.appears_at <= at)]
     if surprises:
-        handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.2, ls="--",
-                             label="surprise obstacle (added by an event)"))
+        handles.append(
+            Patch(
+                facecolor="white",
+                edgecolor=INK,
+                lw=1.2,
+                ls="--",
+                label="surprise obstacle (added by an event)",
+            )
+        )
     if any(r.result.verified.first_collision for r in scene.routes):
-        handles.append(Line2D([], [], ls="", marker="X", mfc="white", mec=INK, ms=9,
-                              label="collision (a surprise hit the robot)"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="X",
+                mfc="white",
+                mec=INK,
+                ms=9,
+                label="collision (a surprise hit the robot)",
+            )
+        )
     if scene.walls.any():
         handles.append(Patch(facecolor=WALL, edgecolor=WALL, label="wall"))
     later = (scene.field > end) & (scene.field < NEVER)
@@ -155,8 +204,7 @@ def draw_figure(
     ax = fig.add_subplot()
     # "auto": cells of 3 px or more are sharp blocks of their exact colour; smaller ones (big
     # grids) are filtered rather than decimated, so thin walls do not vanish.
-    ax.imshow(field_rgb(scene.field, scene.walls, scale, at), interpolation="auto",
-              origin="upper")
+    ax.imshow(field_rgb(scene.field, scene.walls, scale, at), interpolation="auto", origin="upper")
     ax.set_xlim(-0.5, scene.width - 0.5)
     ax.set_ylim(scene.height - 0.5, -0.5)
     ax.set_xlabel("x (column)", fontsize=9)
@@ -168,8 +216,7 @@ def draw_figure(
     palette = np.array(field_palette(scale), dtype=np.float64) / 255.0
     mappable = ScalarMappable(norm=Normalize(0, scale + 1), cmap=ListedColormap(palette))
     bar = fig.colorbar(mappable, ax=ax, shrink=0.85, pad=0.02, aspect=30)
-    bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""),
-                  fontsize=9)
+    bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""), fontsize=9)
     bar.ax.tick_params(labelsize=8)
     if field_levels(scale) == scale + 1 and scale <= 24:
         # One band per step: label each band at its middle, not at its edges.
@@ -193,29 +240,63 @@ def draw_figure(
         _label_obstacles(ax, scene, shown, fig.get_size_inches())
 
     for i, route in enumerate(scene.routes):
-        _draw_route(ax, route, route_colour(route.planner, i), at=at,
-                    plans=not compare, ticks=not compare, layer=i, layers=len(scene.routes))
+        _draw_route(
+            ax,
+            route,
+            route_colour(route.planner, i),
+            at=at,
+            plans=not compare,
+            ticks=not compare,
+            layer=i,
+            layers=len(scene.routes),
+        )
 
     until = scene.end_time if at is None else at
     goals = [(since, goal) for since, goal in scene.goals if since <= until]
     for n, (_, goal) in enumerate(goals):
         current = n == len(goals) - 1
         # Unclipped: a start or goal in a corner of the grid stays whole.
-        ax.plot(*goal, ls="", marker="*", ms=16, mfc=GOAL if current else "white", mec=INK,
-                mew=1.0, zorder=8 if current else 7.9, clip_on=False)
-    ax.plot(*scene.start, ls="", marker="s", ms=9, mfc="white", mec=INK, mew=1.2, zorder=8,
-            clip_on=False)
+        ax.plot(
+            *goal,
+            ls="",
+            marker="*",
+            ms=16,
+            mfc=GOAL if current else "white",
+            mec=INK,
+            mew=1.0,
+            zorder=8 if current else 7.9,
+            clip_on=False,
+        )
+    ax.plot(
+        *scene.start,
+        ls="",
+        marker="s",
+        ms=9,
+        mfc="white",
+        mec=INK,
+        mew=1.2,
+        zorder=8,
+        clip_on=False,
+    )
 
     ax.set_title(_title(scene, at), fontsize=10.5)
-    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=8.5,
-               frameon=False, handlelength=2.2, columnspacing=1.4)
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=ncols,
+        fontsize=8.5,
+        frameon=False,
+        handlelength=2.2,
+        columnspacing=1.4,
+    )
 
     canvas.draw()  # type: ignore[no-untyped-call]
     width, height = (int(v) for v in canvas.get_width_height())
     p0 = ax.transData.transform((0.0, 0.0))
     p1 = ax.transData.transform((1.0, 1.0))
-    geometry = CellGeometry(x0=float(p0[0]), sx=float(p1[0] - p0[0]),
-                            y0=float(height - p0[1]), sy=float(p0[1] - p1[1]))
+    geometry = CellGeometry(
+        x0=float(p0[0]), sx=float(p1[0] - p0[0]), y0=float(height - p0[1]), sy=float(p0[1] - p1[1])
+    )
     rgba = np.asarray(canvas.buffer_rgba())  # type: ignore[no-untyped-call]
     buf = io.BytesIO()
     # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
@@ -226,8 +307,9 @@ def draw_figure(
 MAX_LABELS = 40  # more obstacles than this: labels would only cover the grid
 
 
-def _label_obstacles(ax: Axes, scene: Scene, shown: list[ObstacleInfo],
-                     size_in: npt.NDArray[np.float64]) -> None:
+def _label_obstacles(
+    ax: Axes, scene: Scene, shown: list[ObstacleInfo], size_in: npt.NDArray[np.float64]
+) -> None:
     """Name each obstacle beside its seed, moving a label round its seed to avoid the others.
 
     Sizes are estimated (about 6 px a character at 8 pt), which is enough to keep labels of
@@ -253,15 +335,22 @@ def _label_obstacles(ax: Axes, scene: Scene, shown: list[ObstacleInfo],
         choice = offsets[0]
         for dx, dy in offsets:
             box = (ax_px + dx * pt, ay_px - dy * pt - h, ax_px + dx * pt + w, ay_px - dy * pt)
-            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
-                       for b in placed):
+            if not any(
+                box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed
+            ):
                 choice = (dx, dy)
                 break
         dx, dy = choice
         placed.append((ax_px + dx * pt, ay_px - dy * pt - h, ax_px + dx * pt + w, ay_px - dy * pt))
-        ax.annotate(text, (cx, cy), xytext=choice, textcoords="offset points", fontsize=8,
-                    zorder=9, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                                    "alpha": 0.85})
+        ax.annotate(
+            text,
+            (cx, cy),
+            xytext=choice,
+            textcoords="offset points",
+            fontsize=8,
+            zorder=9,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
+        )
 
 
 def _title(scene: Scene, at: int | None) -> str:
@@ -285,8 +374,17 @@ def time_ticks(end: int) -> list[int]:
     return list(range(every, end, every))
 
 
-def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: bool,
-                ticks: bool, layer: int = 0, layers: int = 1) -> None:
+def _draw_route(
+    ax: Axes,
+    route: Route,
+    colour: str,
+    *,
+    at: int | None,
+    plans: bool,
+    ticks: bool,
+    layer: int = 0,
+    layers: int = 1,
+) -> None:
     res = route.result
     traj = np.asarray(res.trajectory, dtype=np.float64)
     if at is not None:
@@ -300,25 +398,47 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
         for interval in intervals:
             plan = np.asarray(interval.plan, dtype=np.float64)
             if at is not None:
-                plan = plan[max(0, at - interval.start_time):]
+                plan = plan[max(0, at - interval.start_time) :]
             if len(plan) > 1:
-                plot(plan[:, 0], plan[:, 1], color=colour, lw=1.2, alpha=0.6, ls=(0, (2, 2)),
-                     zorder=3)
+                plot(
+                    plan[:, 0],
+                    plan[:, 1],
+                    color=colour,
+                    lw=1.2,
+                    alpha=0.6,
+                    ls=(0, (2, 2)),
+                    zorder=3,
+                )
     if len(traj) > 1:
         # Under comparison, routes nest: the first is the widest, so shared stretches show
         # every colour as stripes instead of the last route hiding the others.
         width = 2.4 + 2.6 * (layers - 1 - layer)
         # Only the widest gets a white edge; an edge on the others would hide the stripes.
-        stroke = [patheffects.withStroke(linewidth=width + 1.8, foreground="white")] * (
-            layer == 0)
-        plot(traj[:, 0], traj[:, 1], color=colour, lw=width, solid_capstyle="round",
-             solid_joinstyle="round", path_effects=stroke, zorder=5 + 0.1 * layer)
-    replans = [iv.start_time for iv in res.intervals[1:]
-               if at is None or iv.start_time <= at]
+        stroke = [patheffects.withStroke(linewidth=width + 1.8, foreground="white")] * (layer == 0)
+        plot(
+            traj[:, 0],
+            traj[:, 1],
+            color=colour,
+            lw=width,
+            solid_capstyle="round",
+            solid_joinstyle="round",
+            path_effects=stroke,
+            zorder=5 + 0.1 * layer,
+        )
+    replans = [iv.start_time for iv in res.intervals[1:] if at is None or iv.start_time <= at]
     if replans:
         points = np.asarray([route.position_at(t) for t in replans], dtype=np.float64)
-        plot(points[:, 0], points[:, 1], ls="", marker="o", ms=5.5, mfc="white", mec=colour,
-             mew=1.4, zorder=6 + 0.1 * layer)
+        plot(
+            points[:, 0],
+            points[:, 1],
+            ls="",
+            marker="o",
+            ms=5.5,
+            mfc="white",
+            mec=colour,
+            mew=1.4,
+            zorder=6 + 0.1 * layer,
+        )
     if ticks and len(traj) > 1:
         for t in time_ticks(route.end_time):
             if t >= len(traj) - 1:
@@ -326,14 +446,22 @@ def _draw_route(ax: Axes, route: Route, colour: str, *, at: int | None, plans: b
             x, y = traj[t]
             plot(x, y, ls="", marker="o", ms=3.2, mfc=INK, mec=INK, zorder=6)
             ax.annotate(
-                f"t={t}", (x, y), xytext=(-5, 4), textcoords="offset points", ha="right",
-                fontsize=7.5, color=INK, zorder=9,
-                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
+                f"t={t}",
+                (x, y),
+                xytext=(-5, 4),
+                textcoords="offset points",
+                ha="right",
+                fontsize=7.5,
+                color=INK,
+                zorder=9,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
+            )
     if at is not None:
         x, y = route.position_at(at)
         # Above start and goal markers: a robot that has arrived still shows.
-        plot(x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=8.5,
-             clip_on=False)
+        plot(
+            x, y, ls="", marker="o", ms=10, mfc=colour, mec=INK, mew=1.2, zorder=8.5, clip_on=False
+        )
     hit = res.verified.first_collision
     if hit is not None and (at is None or hit.time <= at):
         plot(*hit.cell, ls="", marker="X", ms=12, mfc=colour, mec=INK, zorder=9)

@@ -94,8 +94,9 @@ def band_of(field: IntArray, end_time: int) -> IntArray:
     return np.asarray((clipped * levels) // (end_time + 1), dtype=np.int64)
 
 
-def field_rgb(field: IntArray, walls: BoolGrid, end_time: int, at: int | None = None
-              ) -> npt.NDArray[np.uint8]:
+def field_rgb(
+    field: IntArray, walls: BoolGrid, end_time: int, at: int | None = None
+) -> npt.NDArray[np.uint8]:
     """An ``(H, W, 3)`` image of the occupancy time: one pixel per cell.
 
     Cells occupied by ``end_time`` (or by ``at`` when given) take their band colour, walls the

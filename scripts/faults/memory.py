@@ -33,18 +33,24 @@ def serpentine(n: int) -> list[str]:
 
 
 def requests(side: int) -> dict[str, dict[str, Any]]:
-    open_grid = {"grid": {"width": side, "height": side}, "start": [0, 0],
-                 "goal": [side - 1, side - 1],
-                 "obstacles": [{"cells": [[side // 2, side // 2]], "rate": 0.25}]}
+    open_grid = {
+        "grid": {"width": side, "height": side},
+        "start": [0, 0],
+        "goal": [side - 1, side - 1],
+        "obstacles": [{"cells": [[side // 2, side // 2]], "rate": 0.25}],
+    }
     return {
         "open, adaptive": {**open_grid, "planner": {"name": "adaptive"}},
         "open, exact_time": {**open_grid, "planner": {"name": "exact_time"}},
         "open, exact_length": {**open_grid, "planner": {"name": "exact_length"}},
         "maze walls, exact_time": {
-            "grid": {"walls": serpentine(side)}, "start": [0, 0], "goal": [0, side // 5],
-            "obstacles": [{"cells": [[side // 2, side - 2]], "rate": 0.01,
-                           "through_walls": False}],
-            "planner": {"name": "exact_time"}, "limits": {"max_time": 1_000_000}},
+            "grid": {"walls": serpentine(side)},
+            "start": [0, 0],
+            "goal": [0, side // 5],
+            "obstacles": [{"cells": [[side // 2, side - 2]], "rate": 0.01, "through_walls": False}],
+            "planner": {"name": "exact_time"},
+            "limits": {"max_time": 1_000_000},
+        },
     }
 
 
@@ -53,8 +59,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--side", type=int, default=2000)
     args = parser.parse_args(argv)
     cells = args.side * args.side
-    env = {"CAPLAN_MAX_CELLS": str(cells), "CAPLAN_PLAN_TIMEOUT_S": "60",
-           "CAPLAN_PLAN_CONCURRENCY": "1"}
+    env = {
+        "CAPLAN_MAX_CELLS": str(cells),
+        "CAPLAN_PLAN_TIMEOUT_S": "60",
+        "CAPLAN_PLAN_CONCURRENCY": "1",
+    }
     rows = []
     with Server(workers=1, env=env) as server:
         for name, scenario in requests(args.side).items():
@@ -62,19 +71,29 @@ def main(argv: list[str] | None = None) -> int:
             idle = rss_tree(server.pid)
             began = time.monotonic()
             with MemorySampler(server.pid, every_s=0.05) as sampler:
-                response = httpx.post(f"{server.url}/v1/plan", content=body, timeout=120,
-                                      headers={"content-type": "application/json"})
+                response = httpx.post(
+                    f"{server.url}/v1/plan",
+                    content=body,
+                    timeout=120,
+                    headers={"content-type": "application/json"},
+                )
             seconds = time.monotonic() - began
             answer = response.json()
             status = answer.get("status") or answer.get("error", {}).get("code")
-            rows.append({
-                "request": name, "cells": cells, "body_mb": round(len(body) / 1e6, 2),
-                "http": response.status_code, "status": status,
-                "answer_mb": round(len(response.content) / 1e6, 2),
-                "seconds": round(seconds, 2),
-                "idle_rss_mb": round(idle / 2**20), "peak_rss_mb": round(sampler.peak / 2**20),
-                "extra_mb": round((sampler.peak - idle) / 2**20),
-            })
+            rows.append(
+                {
+                    "request": name,
+                    "cells": cells,
+                    "body_mb": round(len(body) / 1e6, 2),
+                    "http": response.status_code,
+                    "status": status,
+                    "answer_mb": round(len(response.content) / 1e6, 2),
+                    "seconds": round(seconds, 2),
+                    "idle_rss_mb": round(idle / 2**20),
+                    "peak_rss_mb": round(sampler.peak / 2**20),
+                    "extra_mb": round((sampler.peak - idle) / 2**20),
+                }
+            )
             print(json.dumps(rows[-1]), flush=True)
     return 0
 

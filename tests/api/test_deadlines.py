@@ -62,8 +62,11 @@ def server() -> Iterator[Server]:
         yield running
 
 
-@pytest.fixture(scope="module", params=[("adaptive", 400), ("exact_length", 990)],
-                ids=["adaptive-400k-steps", "exact_length-990k-steps"])
+@pytest.fixture(
+    scope="module",
+    params=[("adaptive", 400), ("exact_length", 990)],
+    ids=["adaptive-400k-steps", "exact_length-990k-steps"],
+)
 def slow_body(request: pytest.FixtureRequest) -> bytes:
     planner, rows = request.param
     return pathological(planner, rows)
@@ -96,8 +99,9 @@ class Timed(threading.Thread):
         began = time.monotonic()
         sent: list[float] = []
         content = marked(self.body, sent) if self.body else None
-        self.response = httpx.request(self.method, self.url, content=content, timeout=60,
-                                      headers=headers_for(self.body))
+        self.response = httpx.request(
+            self.method, self.url, content=content, timeout=60, headers=headers_for(self.body)
+        )
         self.ended = time.monotonic()
         self.total = self.ended - began
         self.seconds = self.ended - (sent[0] if sent else began)
@@ -132,10 +136,12 @@ def test_slow_plan_times_out_while_others_are_served(server: Server, slow_body: 
     assert small_response.status_code == 200
     assert small_response.json()["status"] == "reached"
     assert_timeout(slow.result())
-    print(f"\nslow: TIMEOUT {slow.seconds:.2f} s after its body ({slow.total:.2f} s in all; "
-          f"deadline {DEADLINE_S} s); "
-          f"meanwhile healthz {health.seconds * 1000:.0f} ms, small plan "
-          f"{small.seconds * 1000:.0f} ms")
+    print(
+        f"\nslow: TIMEOUT {slow.seconds:.2f} s after its body ({slow.total:.2f} s in all; "
+        f"deadline {DEADLINE_S} s); "
+        f"meanwhile healthz {health.seconds * 1000:.0f} ms, small plan "
+        f"{small.seconds * 1000:.0f} ms"
+    )
     # Served while the slow one was still running, not queued behind it.
     assert health.ended < slow.ended and small.ended < slow.ended
     assert slow.seconds <= BOUND_S, f"TIMEOUT came {slow.seconds:.2f} s after the request"
@@ -152,9 +158,11 @@ def test_threads_are_freed_after_timeouts(server: Server, slow_body: bytes) -> N
     began = time.monotonic()
     after = httpx.post(f"{server.url}/v1/plan", content=QUICKSTART, timeout=60)
     seconds = time.monotonic() - began
-    print(f"\ntwo slow: TIMEOUT {', '.join(f'{r.seconds:.2f}' for r in slow)} s after their "
-          f"bodies ({', '.join(f'{r.total:.2f}' for r in slow)} s in all); "
-          f"then a small plan in {seconds * 1000:.0f} ms")
+    print(
+        f"\ntwo slow: TIMEOUT {', '.join(f'{r.seconds:.2f}' for r in slow)} s after their "
+        f"bodies ({', '.join(f'{r.total:.2f}' for r in slow)} s in all); "
+        f"then a small plan in {seconds * 1000:.0f} ms"
+    )
     assert after.status_code == 200
     assert after.json()["status"] == "reached"
     assert all(r.seconds <= BOUND_S for r in slow), [r.seconds for r in slow]
@@ -163,8 +171,13 @@ def test_threads_are_freed_after_timeouts(server: Server, slow_body: bytes) -> N
 def test_stream_times_out_with_an_error_line(server: Server, slow_body: bytes) -> None:
     sent: list[float] = []
     arrivals: list[tuple[float, str]] = []
-    with httpx.stream("POST", f"{server.url}/v1/plan/stream", content=marked(slow_body, sent),
-                      timeout=60, headers=headers_for(slow_body)) as response:
+    with httpx.stream(
+        "POST",
+        f"{server.url}/v1/plan/stream",
+        content=marked(slow_body, sent),
+        timeout=60,
+        headers=headers_for(slow_body),
+    ) as response:
         began = sent[0]
         if response.status_code == 503:  # the deadline passed before the first line
             response.read()
@@ -175,9 +188,13 @@ def test_stream_times_out_with_an_error_line(server: Server, slow_body: bytes) -
             if line:
                 arrivals.append((time.monotonic() - began, line))
     lines: list[dict[str, Any]] = [json.loads(text) for _, text in arrivals]
-    print("\nstream, after its body: " + ", ".join(
-        f"{body['type']} ({len(text) / 1e6:.1f} MB) at {at:.2f} s"
-        for (at, text), body in zip(arrivals, lines, strict=True)))
+    print(
+        "\nstream, after its body: "
+        + ", ".join(
+            f"{body['type']} ({len(text) / 1e6:.1f} MB) at {at:.2f} s"
+            for (at, text), body in zip(arrivals, lines, strict=True)
+        )
+    )
     assert lines[-1]["type"] == "error"
     assert lines[-1]["error"]["code"] == "TIMEOUT"
     assert arrivals[-1][0] <= BOUND_S

@@ -64,9 +64,22 @@ def pip_install_broken(target: Path, workdir: Path) -> None:
         'raise RuntimeError("caplan-faulty is broken on purpose")\n'
     )
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index",
-         "--no-build-isolation", "--target", str(target), str(src)],
-        check=True, capture_output=True, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-index",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(src),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
     )
 
 
@@ -103,6 +116,7 @@ def test_broken_plugin_installed_while_serving(tmp_path: Path) -> None:
 
 # -- clients that go away ----------------------------------------------------------------------
 
+
 def many_intervals() -> bytes:
     """An adaptive plan that replans every step across a 300 x 300 grid: ~300 stream lines."""
     scenario = {
@@ -119,8 +133,10 @@ def send_and_hang_up(url: str, path: str, body: bytes, read_bytes: int = 0) -> b
     """POST ``body`` on a raw socket, read up to ``read_bytes`` of the answer, then close."""
     host, port = url.removeprefix("http://").split(":")
     with socket.create_connection((host, int(port)), timeout=30) as sock:
-        head = (f"POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
-                f"Content-Length: {len(body)}\r\n\r\n").encode()
+        head = (
+            f"POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {len(body)}\r\n\r\n"
+        ).encode()
         sock.sendall(head + body)
         got = b""
         while len(got) < read_bytes:
@@ -159,18 +175,26 @@ def test_client_gone_mid_stream(lone_server: Server) -> None:
     waited = time.monotonic() - began
     # The whole stream, read to the end, for comparison.
     began = time.monotonic()
-    with httpx.stream("POST", f"{lone_server.url}/v1/plan/stream", content=many_intervals(),
-                      headers=JSON, timeout=60) as response:
+    with httpx.stream(
+        "POST",
+        f"{lone_server.url}/v1/plan/stream",
+        content=many_intervals(),
+        headers=JSON,
+        timeout=60,
+    ) as response:
         lines = [json.loads(line) for line in response.iter_lines() if line]
     whole = time.monotonic() - began
-    print(f"\nstream: {len(lines)} lines in {whole:.2f} s read whole; after a hang-up the next "
-          f"plan was answered in {waited:.2f} s")
+    print(
+        f"\nstream: {len(lines)} lines in {whole:.2f} s read whole; after a hang-up the next "
+        f"plan was answered in {waited:.2f} s"
+    )
     assert lines[-1]["type"] == "result" and len(lines) > 100
     assert lone_server.log_path is not None
     assert log_problems(lone_server.log_path) == []
 
 
 # -- a worker killed ---------------------------------------------------------------------------
+
 
 def worker_pids(server: Server) -> list[int]:
     """uvicorn's worker processes (spawned children), not multiprocessing's resource tracker."""
@@ -211,8 +235,10 @@ def test_killed_worker_is_replaced_and_others_serve(tmp_path: Path) -> None:
             with httpx.Client() as fresh:  # a new connection each time, to reach any worker
                 body = fresh.get(f"{running.url}/healthz").json()
             seen[body["pid"]] = body["uptime_s"]
-        print(f"\nkilled worker {victim}; uvicorn started {set(now) - set(workers)} within "
-              f"{replaced_after:.2f} s; healthz answered by {seen}")
+        print(
+            f"\nkilled worker {victim}; uvicorn started {set(now) - set(workers)} within "
+            f"{replaced_after:.2f} s; healthz answered by {seen}"
+        )
         assert victim not in seen
         newcomer = (set(now) - set(workers)).pop()
         if newcomer in seen:
@@ -224,6 +250,7 @@ def test_killed_worker_is_replaced_and_others_serve(tmp_path: Path) -> None:
 
 # -- memory of the largest request ---------------------------------------------------------------
 
+
 def test_memory_of_the_largest_request() -> None:
     """A plan on a grid of exactly CAPLAN_MAX_CELLS cells; peak RSS of the server measured."""
     cells = 4_000_000
@@ -234,16 +261,19 @@ def test_memory_of_the_largest_request() -> None:
         "obstacles": [{"cells": [[1000, 1000]], "rate": 0.25}],
         "planner": {"name": "exact_time"},
     }
-    with Server(workers=1, env={"CAPLAN_MAX_CELLS": str(cells), "CAPLAN_PLAN_TIMEOUT_S": "60"}
-                ) as running:
+    with Server(
+        workers=1, env={"CAPLAN_MAX_CELLS": str(cells), "CAPLAN_PLAN_TIMEOUT_S": "60"}
+    ) as running:
         idle = rss_tree(running.pid)
         with MemorySampler(running.pid, every_s=0.05) as sampler:
             response = httpx.post(f"{running.url}/v1/plan", json=scenario, timeout=120)
         assert response.status_code == 200, response.text[:300]
         peak = sampler.peak
-        print(f"\nmax-cells plan ({cells} cells, exact_time): server RSS idle "
-              f"{idle / 2**20:.0f} MB, peak {peak / 2**20:.0f} MB "
-              f"(+{(peak - idle) / 2**20:.0f} MB, {(peak - idle) / cells:.0f} B/cell)")
+        print(
+            f"\nmax-cells plan ({cells} cells, exact_time): server RSS idle "
+            f"{idle / 2**20:.0f} MB, peak {peak / 2**20:.0f} MB "
+            f"(+{(peak - idle) / 2**20:.0f} MB, {(peak - idle) / cells:.0f} B/cell)"
+        )
         # Bounded: well under the 2 GiB the Kubernetes manifest gives a pod.
         assert peak - idle < 1.5 * 2**30
         plan_ok(running.url)

@@ -27,11 +27,18 @@ def server() -> Iterator[Server]:
 
 def test_every_operation_keeps_its_contract(server: Server) -> None:
     report = fuzz(server.url, examples=EXAMPLES, seed=7, budget_s=BUDGET_S)
-    print(f"\nfuzz: {report.cases} cases over {len(report.operations)} operations in "
-          f"{report.seconds} s, statuses {report.status_counts} ({report.timeouts} TIMEOUT), "
-          f"{len(report.failures)} failures; seconds {report.seconds_by_operation}")
-    assert {"POST /v1/plan", "POST /v1/plan/stream", "POST /v1/predict", "GET /v1/plugins",
-            "GET /healthz"} <= set(report.operations)
+    print(
+        f"\nfuzz: {report.cases} cases over {len(report.operations)} operations in "
+        f"{report.seconds} s, statuses {report.status_counts} ({report.timeouts} TIMEOUT), "
+        f"{len(report.failures)} failures; seconds {report.seconds_by_operation}"
+    )
+    assert {
+        "POST /v1/plan",
+        "POST /v1/plan/stream",
+        "POST /v1/predict",
+        "GET /v1/plugins",
+        "GET /healthz",
+    } <= set(report.operations)
     assert report.failures == []
     assert report.cases >= 300
     # The only 5xx allowed is the documented 503 TIMEOUT (checked in fuzz as such).

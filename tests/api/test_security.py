@@ -28,7 +28,7 @@ REPO = Path(__file__).resolve().parents[2]
 QUICKSTART: dict[str, Any] = json.loads((REPO / "examples" / "quickstart.json").read_text())
 ORIGIN = "http://fleet.example"
 
-TRUSTY_MODULE = '''\
+TRUSTY_MODULE = """\
 import os
 import pathlib
 
@@ -48,7 +48,7 @@ class Half(HeuristicPlugin):
 
     def estimate(self, dx, dy):
         return 0.5 * np.maximum(dx, dy)
-'''
+"""
 
 
 def write_trusty_plugin(site: Path) -> None:
@@ -70,8 +70,12 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def locked(site: Path) -> Iterator[tuple[Server, Path]]:
     """Defaults (CORS off), the fixture plugin installed but denied."""
     marker = site.parent / "locked-imported"
-    env = {"PYTHONPATH": str(site), "CAPLAN_PLUGINS_DENY": "caplan-trusty",
-           "CAPLAN_TEST_IMPORT_MARKER": str(marker), "CAPLAN_MAX_BODY_BYTES": "100000"}
+    env = {
+        "PYTHONPATH": str(site),
+        "CAPLAN_PLUGINS_DENY": "caplan-trusty",
+        "CAPLAN_TEST_IMPORT_MARKER": str(marker),
+        "CAPLAN_MAX_BODY_BYTES": "100000",
+    }
     with Server(workers=1, env=env) as running:
         yield running, marker
 
@@ -80,8 +84,12 @@ def locked(site: Path) -> Iterator[tuple[Server, Path]]:
 def opened(site: Path) -> Iterator[tuple[Server, Path]]:
     """CORS for one origin, the fixture plugin allowed."""
     marker = site.parent / "opened-imported"
-    env = {"PYTHONPATH": str(site), "CAPLAN_PLUGINS_ALLOW": "caplan-trusty",
-           "CAPLAN_TEST_IMPORT_MARKER": str(marker), "CAPLAN_CORS_ORIGINS": ORIGIN}
+    env = {
+        "PYTHONPATH": str(site),
+        "CAPLAN_PLUGINS_ALLOW": "caplan-trusty",
+        "CAPLAN_TEST_IMPORT_MARKER": str(marker),
+        "CAPLAN_CORS_ORIGINS": ORIGIN,
+    }
     with Server(workers=1, env=env) as running:
         yield running, marker
 
@@ -103,17 +111,25 @@ FILE_FIELDS = [
     ("grid-movingai", with_(grid={"movingai": f"{MAP}/arena.map"}), "grid.movingai"),
     ("grid-ros-yaml", with_(grid={"map": "/etc/ros/map.yaml"}), "grid.map"),
     ("grid-path", with_(grid={"path": "/etc/passwd"}), "grid.path"),
-    ("hazard-file", with_(hazards=[{"file": "/tmp/fire.asc", "per_step": 1}]),
-     "hazards[0].arrival"),
-    ("hazard-arrival-path", with_(hazards=[{"arrival": "/tmp/fire.tif", "per_step": 1}]),
-     "hazards[0].arrival"),
+    (
+        "hazard-file",
+        with_(hazards=[{"file": "/tmp/fire.asc", "per_step": 1}]),
+        "hazards[0].arrival",
+    ),
+    (
+        "hazard-arrival-path",
+        with_(hazards=[{"arrival": "/tmp/fire.tif", "per_step": 1}]),
+        "hazards[0].arrival",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("scenario", "field"), [(s, f) for _, s, f in FILE_FIELDS],
-                         ids=[i for i, _, _ in FILE_FIELDS])
-def test_no_file_is_read_for_a_request(locked: tuple[Server, Path], scenario: dict[str, Any],
-                                       field: str) -> None:
+@pytest.mark.parametrize(
+    ("scenario", "field"), [(s, f) for _, s, f in FILE_FIELDS], ids=[i for i, _, _ in FILE_FIELDS]
+)
+def test_no_file_is_read_for_a_request(
+    locked: tuple[Server, Path], scenario: dict[str, Any], field: str
+) -> None:
     server, _ = locked
     response = plan(server.url, scenario)
     assert response.status_code == 422
@@ -122,10 +138,17 @@ def test_no_file_is_read_for_a_request(locked: tuple[Server, Path], scenario: di
     assert error["field"] == field
 
 
-@pytest.mark.parametrize("name", ["os:system", "caplan.plugins.heuristics:Zero", "../../zero",
-                                  "__import__('os')", "subprocess.run"])
-def test_plugin_names_are_looked_up_never_imported(locked: tuple[Server, Path],
-                                                   name: str) -> None:
+@pytest.mark.parametrize(
+    "name",
+    [
+        "os:system",
+        "caplan.plugins.heuristics:Zero",
+        "../../zero",
+        "__import__('os')",
+        "subprocess.run",
+    ],
+)
+def test_plugin_names_are_looked_up_never_imported(locked: tuple[Server, Path], name: str) -> None:
     server, _ = locked
     response = plan(server.url, with_(planner={"heuristic": name}))
     assert response.status_code == 422
@@ -135,9 +158,11 @@ def test_plugin_names_are_looked_up_never_imported(locked: tuple[Server, Path],
 
 # -- plugins only from what is installed and allowed --------------------------------------------
 
+
 def rows(url: str) -> dict[str, dict[str, Any]]:
-    return {f"{r['group']}:{r['name']}": r
-            for r in httpx.get(f"{url}/v1/plugins", timeout=30).json()}
+    return {
+        f"{r['group']}:{r['name']}": r for r in httpx.get(f"{url}/v1/plugins", timeout=30).json()
+    }
 
 
 def test_denied_plugin_is_listed_never_imported_never_used(locked: tuple[Server, Path]) -> None:
@@ -162,8 +187,11 @@ def test_allowed_plugin_is_used(opened: tuple[Server, Path]) -> None:
 
 # -- CORS ----------------------------------------------------------------------------------------
 
-PREFLIGHT = {"Origin": ORIGIN, "Access-Control-Request-Method": "POST",
-             "Access-Control-Request-Headers": "content-type"}
+PREFLIGHT = {
+    "Origin": ORIGIN,
+    "Access-Control-Request-Method": "POST",
+    "Access-Control-Request-Headers": "content-type",
+}
 
 
 def test_cors_is_off_by_default(locked: tuple[Server, Path]) -> None:
@@ -179,13 +207,15 @@ def test_cors_only_for_the_named_origins(opened: tuple[Server, Path]) -> None:
     server, _ = opened
     preflight = httpx.options(f"{server.url}/v1/plan", headers=PREFLIGHT)
     assert preflight.headers.get("access-control-allow-origin") == ORIGIN
-    other = httpx.options(f"{server.url}/v1/plan",
-                          headers={**PREFLIGHT, "Origin": "http://elsewhere.example"})
+    other = httpx.options(
+        f"{server.url}/v1/plan", headers={**PREFLIGHT, "Origin": "http://elsewhere.example"}
+    )
     assert other.headers.get("access-control-allow-origin") != "http://elsewhere.example"
     assert "*" not in other.headers.get("access-control-allow-origin", "")
 
 
 # -- body limits -----------------------------------------------------------------------------
+
 
 def chunks(total: int, size: int = 16384) -> Iterator[bytes]:
     yield b'{"name": "'
@@ -196,8 +226,12 @@ def chunks(total: int, size: int = 16384) -> Iterator[bytes]:
 
 def test_chunked_body_over_the_limit(locked: tuple[Server, Path]) -> None:
     server, _ = locked  # CAPLAN_MAX_BODY_BYTES=100000 there
-    response = httpx.post(f"{server.url}/v1/plan", content=chunks(400_000),
-                          headers={"content-type": "application/json"}, timeout=60)
+    response = httpx.post(
+        f"{server.url}/v1/plan",
+        content=chunks(400_000),
+        headers={"content-type": "application/json"},
+        timeout=60,
+    )
     assert response.status_code == 413
     assert response.json()["error"]["code"] == "TOO_LARGE"
 
@@ -206,8 +240,12 @@ def test_declared_length_over_the_limit_is_refused_before_reading(
     locked: tuple[Server, Path],
 ) -> None:
     server, _ = locked
-    response = httpx.post(f"{server.url}/v1/predict", content=b"{" * 200_000,
-                          headers={"content-type": "application/json"}, timeout=60)
+    response = httpx.post(
+        f"{server.url}/v1/predict",
+        content=b"{" * 200_000,
+        headers={"content-type": "application/json"},
+        timeout=60,
+    )
     assert response.status_code == 413
     assert "CAPLAN_MAX_BODY_BYTES" in response.json()["error"]["message"]
 
@@ -215,13 +253,18 @@ def test_declared_length_over_the_limit_is_refused_before_reading(
 def test_depth_limit(locked: tuple[Server, Path]) -> None:
     server, _ = locked
     body = b'{"scenario": ' + b"[" * 64 + b"]" * 64 + b', "at": 1}'
-    response = httpx.post(f"{server.url}/v1/predict", content=body,
-                          headers={"content-type": "application/json"}, timeout=60)
+    response = httpx.post(
+        f"{server.url}/v1/predict",
+        content=body,
+        headers={"content-type": "application/json"},
+        timeout=60,
+    )
     assert response.status_code == 413
     assert "CAPLAN_MAX_JSON_DEPTH" in response.json()["error"]["message"]
 
 
 # -- the container ---------------------------------------------------------------------------
+
 
 def test_serve_listens_on_loopback_by_default() -> None:
     import importlib

@@ -57,9 +57,15 @@ def test_caplan_finds_both_plugins_through_entry_points() -> None:
 def test_fire_grows_downwind_in_a_plan() -> None:
     scenario = {
         "grid": {"width": 21, "height": 9},
-        "start": [0, 0], "goal": [20, 0],
-        "obstacles": [{"cells": [[10, 4]], "rate": 1,
-                       "neighborhood": {"name": "wind", "direction": 90, "strength": 2}}],
+        "start": [0, 0],
+        "goal": [20, 0],
+        "obstacles": [
+            {
+                "cells": [[10, 4]],
+                "rate": 1,
+                "neighborhood": {"name": "wind", "direction": 90, "strength": 2},
+            }
+        ],
     }
     occupied = caplan.predict(scenario, at=2)
     cols = np.flatnonzero(occupied[4])

@@ -34,16 +34,23 @@ class WindParams(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         json_schema_extra={
-            "examples": [{"direction": 90, "strength": 2}, {"direction": 225, "strength": 0.5},
-                         {"direction": 0, "strength": 0}]
+            "examples": [
+                {"direction": 90, "strength": 2},
+                {"direction": 225, "strength": 0.5},
+                {"direction": 0, "strength": 0},
+            ]
         },
     )
     direction: float = Field(
-        default=0.0, ge=0.0, lt=360.0,
+        default=0.0,
+        ge=0.0,
+        lt=360.0,
         description="bearing the wind blows towards, degrees clockwise from north (90 = east)",
     )
     strength: float = Field(
-        default=1.0, ge=0.0, le=MAX_STRENGTH,
+        default=1.0,
+        ge=0.0,
+        le=MAX_STRENGTH,
         description="extra cells of reach straight downwind (0 = no wind)",
     )
 
