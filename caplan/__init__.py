@@ -7,7 +7,7 @@
 ('reached', 3)
 """
 
-from caplan.core import plan, predict, prepare, warm_up
+from caplan.core import occupancy_times, plan, predict, prepare, warm_up
 from caplan.errors import (
     BrokenPluginError,
     CaplanError,
@@ -36,6 +36,7 @@ __all__ = [
     "UnknownPluginError",
     "__version__",
     "load_scenario",
+    "occupancy_times",
     "plan",
     "predict",
     "prepare",

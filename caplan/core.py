@@ -17,7 +17,7 @@ from caplan.result import Result
 from caplan.scenario import PLANNERS, Scenario, check_time, load_scenario
 from caplan.world import World, compile_world
 
-__all__ = ["PLANNERS", "plan", "predict", "prepare", "warm_up"]
+__all__ = ["PLANNERS", "occupancy_times", "plan", "predict", "prepare", "warm_up"]
 
 
 def prepare(
@@ -75,6 +75,21 @@ def predict(
     world = prepare(scenario, registry=registry, limits=limits)
     # Past every finite occupancy time the map no longer changes; keep clear of the sentinel.
     return occupied_at(world.true_field, min(int(at), int(NEVER) - 1))
+
+
+def occupancy_times(
+    scenario: Scenario | dict[str, Any],
+    *,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> npt.NDArray[np.int64]:
+    """The true occupancy-time field T (SPEC section 2), surprises included: int64 ``(H, W)``.
+
+    Cell c is occupied at t exactly when ``t >= T[c]``; ``caplan.field.NEVER`` marks cells
+    nothing ever reaches. A viewer shades any time from it without asking again.
+    """
+    world = prepare(scenario, registry=registry, limits=limits)
+    return world.true_field
 
 
 def warm_up(registry: Registry | None = None) -> float:

@@ -39,6 +39,7 @@ class _Proposal:
     considered: list[str]
     expanded: int
     time_cut: bool
+    policy_step: int | None = None
 
 
 class _Run:
@@ -155,7 +156,7 @@ class _Run:
                 break
             # Nothing is open on the map predicted that far ahead: predict less far.
             ts = max(1, ts // 2)
-        return _Proposal(out.path, ts, self.t + ts, considered, expanded, out.time_cut)
+        return _Proposal(out.path, ts, self.t + ts, considered, expanded, out.time_cut, steps)
 
     # -- the loop ---------------------------------------------------------------------------
     def run(self) -> Result:
@@ -230,6 +231,7 @@ class _Run:
         interval = Interval.model_construct(
             start_time=self.t,
             step=proposal.step,
+            policy_step=proposal.policy_step,
             horizon=proposal.horizon,
             plan=plan,
             executed=executed,

@@ -17,7 +17,12 @@ class Interval(BaseModel):
     """One planning interval: what was planned at ``start_time`` and how much of it was executed."""
 
     start_time: int
-    step: int = Field(description="Ts: the interval length the step policy chose")
+    step: int = Field(
+        description="Ts used: the policy's choice after the clip to max_time and any halving"
+    )
+    policy_step: int | None = Field(
+        default=None, description="Ts as the step policy chose it (null for planners without one)"
+    )
     horizon: int = Field(description="the time whose predicted map the search treated as frozen")
     plan: list[Cell] = Field(description="planned positions, one per time step from start_time")
     executed: int = Field(description="moves of the plan carried out before the next replan")
