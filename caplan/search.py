@@ -43,10 +43,10 @@ from caplan.astar import (
 from caplan.errors import PlanningTimeout
 from caplan.jps import direct_corner, jps_cells
 from caplan.plugin import HeuristicPlugin
-from caplan.world import Moves
 
 __all__ = [
     "KernelHeuristic",
+    "Moves",
     "PaddedGrid",
     "SearchOutcome",
     "kernel_heuristic",
@@ -63,6 +63,20 @@ _PAUSED, _FOUND, _EXHAUSTED = 0, 1, 2
 _BUDGET = 1 << 16  # expansions between deadline checks (a few milliseconds)
 _NO_ARRAY = np.zeros(1, dtype=np.float64)
 _SQRT2 = float(np.sqrt(2.0))
+
+
+@dataclass(frozen=True)
+class Moves:
+    """The robot's moves as arrays the search kernels take."""
+
+    dx: IntArray
+    dy: IntArray
+    length: FloatArray  # Euclidean length of each move
+    check_corners: npt.NDArray[np.bool_]  # unit diagonal with corner cutting off
+
+    @property
+    def offsets(self) -> IntArray:
+        return np.stack([self.dx, self.dy], axis=1)
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,7 @@ import numpy.typing as npt
 
 from caplan.astar import H_OCTILE
 from caplan.field import NEVER
-from caplan.search import _BUDGET, _NO_ARRAY, _jps_corner_rule, _run_cells, padded_grid
-from caplan.world import Moves
+from caplan.search import _BUDGET, _NO_ARRAY, Moves, _jps_corner_rule, _run_cells, padded_grid
 
 __all__ = ["StaticMap", "StaticPath", "moore_moves", "shortest_path"]
 

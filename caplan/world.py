@@ -34,6 +34,7 @@ from caplan.plugin import (
 )
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
 from caplan.scenario import AddObstacleEvent, Cell, Obstacle, Scenario, rate_fraction
+from caplan.search import Moves, kernel_heuristic
 
 __all__ = ["GoalChange", "Moves", "ObstacleArrival", "World", "compile_world"]
 
@@ -41,20 +42,6 @@ IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
 CostKind = Literal["length", "steps"]
-
-
-@dataclass(frozen=True)
-class Moves:
-    """The robot's moves as arrays the search kernels take."""
-
-    dx: IntArray
-    dy: IntArray
-    length: FloatArray  # Euclidean length of each move
-    check_corners: npt.NDArray[np.bool_]  # unit diagonal with corner cutting off
-
-    @property
-    def offsets(self) -> IntArray:
-        return np.stack([self.dx, self.dy], axis=1)
 
 
 @dataclass(frozen=True)
@@ -105,8 +92,6 @@ class World:
         A built-in needs no per-goal array (66 ms on a 2000 x 2000 grid); a third party's
         estimate is evaluated once per goal by ``heuristic_to``.
         """
-        from caplan.search import kernel_heuristic  # search imports this module
-
         in_kernel = kernel_heuristic(self.heuristic, self.heuristic_scale)
         return in_kernel if in_kernel is not None else self.heuristic_to(goal)
 

@@ -16,8 +16,7 @@ from hypothesis import strategies as st
 from reference import astar_static
 
 from caplan.astar import H_ZERO
-from caplan.search import KernelHeuristic, SearchOutcome, search_cells
-from caplan.world import Moves
+from caplan.search import KernelHeuristic, Moves, SearchOutcome, search_cells
 
 SQRT2 = math.sqrt(2.0)
 
