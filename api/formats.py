@@ -1,6 +1,6 @@
 """Choosing the answer's format for ``POST /v1/plan``: ``?format=`` first, then ``Accept``.
 
-JSON is built in. Other formats come from ``caplan.exports`` (``FORMATS``: name -> media type,
+JSON is built in. Other formats come from ``caplan.io.exports`` (``FORMATS``: name -> media type,
 ``export_result(result, fmt) -> str``) when that module is installed; it is imported lazily so
 the service works without it. An ``Accept`` header that names nothing known falls back to JSON
 (HTTP lets a server ignore it); an unknown ``?format=`` is a 422 naming the known ones.
@@ -23,7 +23,7 @@ _JSON_TYPE = "application/json"
 
 def _exports() -> ModuleType | None:
     try:
-        return importlib.import_module("caplan.exports")
+        return importlib.import_module("caplan.io.exports")
     except ImportError:
         return None
 

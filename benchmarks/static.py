@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import Config, data_dir, median_ms, ratio
-from caplan.grid import read_movingai_map, read_movingai_scen
+from caplan.io.movingai import read_movingai_map, read_movingai_scen
 from caplan.static import StaticMap
 
 __all__ = ["run"]

@@ -9,15 +9,14 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.engine import IntervalCallback, run
-from caplan.errors import ScenarioError
 from caplan.field import NEVER, occupied_at
 from caplan.limits import InputLimits
-from caplan.registry import Registry
+from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
 from caplan.result import Result
-from caplan.scenario import PLANNERS, Scenario, check_time, load_scenario
-from caplan.world import World, compile_world
+from caplan.scenario import Scenario, check_time, load_scenario
+from caplan.world import World, compile_fields, compile_world
 
-__all__ = ["PLANNERS", "occupancy_times", "plan", "predict", "prepare", "warm_up"]
+__all__ = ["occupancy_times", "plan", "predict", "prepare", "warm_up"]
 
 
 def prepare(
@@ -29,13 +28,7 @@ def prepare(
 ) -> World:
     """Validate and compile a scenario (``planner`` overrides ``scenario.planner.name``)."""
     model = load_scenario(scenario)
-    if planner is not None:
-        if planner not in PLANNERS:
-            raise ScenarioError(
-                f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}",
-                field="planner.name",
-                code="UNKNOWN_PLUGIN",
-            )
+    if planner is not None:  # an unknown name is UNKNOWN_PLUGIN, from the registry
         spec = model.planner.model_copy(update={"name": planner})
         model = model.model_copy(update={"planner": spec})
     return compile_world(model, registry, limits)
@@ -72,9 +65,9 @@ def predict(
     It includes every obstacle of the scenario that exists by then, event obstacles too.
     """
     at = check_time(int(at) if isinstance(at, np.integer) else at)
-    world = prepare(scenario, registry=registry, limits=limits)
     # Past every finite occupancy time the map no longer changes; keep clear of the sentinel.
-    return occupied_at(world.true_field, min(int(at), int(NEVER) - 1))
+    return occupied_at(occupancy_times(scenario, registry=registry, limits=limits),
+                       min(int(at), int(NEVER) - 1))  # fmt: skip
 
 
 def occupancy_times(
@@ -88,8 +81,8 @@ def occupancy_times(
     Cell c is occupied at t exactly when ``t >= T[c]``; ``caplan.field.NEVER`` marks cells
     nothing ever reaches. A viewer shades any time from it without asking again.
     """
-    world = prepare(scenario, registry=registry, limits=limits)
-    return world.true_field
+    fields = compile_fields(load_scenario(scenario), registry, limits)  # no robot, no planner
+    return fields.true_field
 
 
 def warm_up(registry: Registry | None = None) -> float:
@@ -115,6 +108,8 @@ def warm_up(registry: Registry | None = None) -> float:
             },
         ],
     }
-    for name in PLANNERS:
-        plan(tiny, planner=name, registry=registry)
+    registry = registry or default_registry()
+    for name in registry.names("caplan.planners"):
+        if registry.distribution_of("caplan.planners", name) == BUILTIN_DISTRIBUTION:
+            plan(tiny, planner=name, registry=registry)
     return time.perf_counter() - began

@@ -11,35 +11,22 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
-from caplan.field import ObstacleModel
-from caplan.plugin import StepContext, StepDecision, plugin_call
+from caplan.plugin import ObstacleView, Proposal, Situation, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
-from caplan.search import SearchOutcome, search_cells, search_labels
+from caplan.search import Moves, PaddedGrid, padded_grid
 from caplan.verify import verify
 from caplan.world import World
 
-__all__ = ["IntervalCallback", "run"]
+__all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
 
 IntArray = npt.NDArray[np.int64]
 IntervalCallback = Callable[[Interval], None]
-
-
-@dataclass
-class _Proposal:
-    path: IntArray | None  # (n, 2), positions at t, t+1, ...
-    step: int
-    horizon: int
-    considered: list[str]
-    expanded: int
-    time_cut: bool
-    policy_step: int | None = None
 
 
 class _Run:
@@ -47,13 +34,12 @@ class _Run:
         self.world = world
         self.deadline = deadline
         self.on_interval = on_interval
-        scenario = world.scenario
         self.t = 0
-        self.pos: Cell = scenario.start
-        self.goal: Cell = scenario.goal
+        self.pos: Cell = world.start
+        self.goal: Cell = world.goal
         self.known_field = world.known_field
-        self.known: list[ObstacleModel] = list(world.known_obstacles)
-        self.views = [world.obstacle_view(o) for o in self.known]
+        self.grid = padded_grid(self.known_field, world.moves)
+        self.views = [world.obstacle_view(o) for o in world.known_obstacles]
         self.trajectory: list[Cell] = [self.pos]
         self.intervals: list[Interval] = []
         self.expanded = 0
@@ -76,87 +62,35 @@ class _Run:
                 self.known_field = self.known_field.copy()
                 changed = True
             np.minimum(self.known_field, arrival.occupancy, out=self.known_field)
-            self.known.append(arrival.obstacle)
             self.views.append(self.world.obstacle_view(arrival.obstacle))
+        if changed:  # a new version of the field: pad it once for every search on it
+            self.grid = padded_grid(self.known_field, self.world.moves)
         while self.goal_changes and self.goal_changes[0].at <= self.t:
             self.goal = self.goal_changes.pop(0).goal
             self.remaining_plan = None
 
     # -- planning ---------------------------------------------------------------------------
-    def _cells(self, *, flowing: bool, horizon: int = 0) -> SearchOutcome:
-        return search_cells(
-            self.known_field,
-            self.world.moves,
-            self.world.search_heuristic(self.goal),
-            self.pos,
-            self.goal,
-            flowing=flowing,
-            horizon=horizon,
-            t0=self.t,
-            max_time=self.world.max_time,
-            deadline=self.deadline,
-        )
-
-    def _known_ids(self) -> list[str]:
-        return [o.id for o in self.known]
-
-    def propose(self) -> _Proposal:
-        name = self.world.scenario.planner.name
-        if name == "exact_time":
-            out = self._cells(flowing=True)
-            return self._exact(out)
-        if name == "exact_length":
-            out = search_labels(
-                self.known_field,
-                self.world.moves,
-                self.world.search_heuristic(self.goal),
-                self.pos,
-                self.goal,
-                t0=self.t,
-                max_time=self.world.max_time,
-                deadline=self.deadline,
-            )
-            return self._exact(out)
-        return self._adaptive()
-
-    def _exact(self, out: SearchOutcome) -> _Proposal:
-        step = 0 if out.path is None else len(out.path) - 1
-        return _Proposal(
-            out.path, step, self.t + step, self._known_ids(), out.expanded, out.time_cut
-        )
-
-    def _adaptive(self) -> _Proposal:
-        expanded = 0
-        hint = self.remaining_plan
-        if hint is None or len(hint) < 2:
-            # No plan yet (or the goal moved): the robot's path is A* on the present map.
-            first = self._cells(flowing=False, horizon=self.t)
-            expanded += first.expanded
-            hint = first.path if first.path is not None else np.array([self.pos, self.goal])
-        ctx = StepContext(
+    def situation(self) -> Situation:
+        return situation_in(
+            self.world,
             time=self.t,
             position=self.pos,
             goal=self.goal,
-            path=hint,
+            field=(self.known_field, self.grid),
             obstacles=tuple(self.views),
-            occupancy=self.known_field,
-            hazard_occupancy=self.world.hazard_field,
-            robot_offsets=self.world.moves.offsets,
-            max_time=self.world.max_time,
+            previous_plan=self.remaining_plan,
+            deadline=self.deadline,
         )
-        assert self.world.step_policy is not None
-        with plugin_call(self.world.step_policy, "choose", field="planner.step_policy"):
-            decision = self.world.step_policy.choose(ctx)
-        steps, considered = _read_decision(decision, self.world.scenario.planner.step_policy.name)
-        ts = max(1, min(steps, self.world.max_time - self.t))
-        while True:
-            out = self._cells(flowing=False, horizon=self.t + ts)
-            expanded += out.expanded
-            if out.path is not None or ts == 1:
-                break
-            # Nothing is open on the map predicted that far ahead: predict less far.
-            ts = max(1, ts // 2)
-        return _Proposal(out.path, ts, self.t + ts, considered, expanded, out.time_cut, steps)
+
+    def propose(self) -> Proposal:
+        planner = self.world.planner
+        situation = self.situation()
+        with plugin_call(planner, "propose", field="planner"):
+            proposal = planner.propose(situation)
+        problem = proposal_problem(proposal, situation, self.world.walls.shape)
+        if problem is not None:
+            raise PluginError(f"planner {self.world.planner_name!r}: {problem}", field="planner")
+        return proposal
 
     # -- the loop ---------------------------------------------------------------------------
     def run(self) -> Result:
@@ -175,7 +109,7 @@ class _Run:
             if self.t >= self.world.max_time:
                 status, message = "time_limit", f"not at the goal by max_time={self.world.max_time}"
                 break
-            self._check_deadline()
+            PlanningTimeout.check(self.deadline)
             began = time.perf_counter()
             proposal = self.propose()
             self.planning_s += time.perf_counter() - began
@@ -208,8 +142,7 @@ class _Run:
 
     def _check_deadline(self) -> None:
         # Also between the O(path) steps after a search: a path of 10^5 moves takes seconds.
-        if self.deadline is not None and time.monotonic() > self.deadline:
-            raise PlanningTimeout("planning did not finish within the deadline")
+        PlanningTimeout.check(self.deadline)
 
     def _as_cells(self, path: IntArray) -> list[Cell]:
         """A path as a list of cells, converted in blocks with the deadline checked between.
@@ -224,7 +157,7 @@ class _Run:
             self._check_deadline()
         return out
 
-    def _record(self, proposal: _Proposal, executed: int) -> None:
+    def _record(self, proposal: Proposal, executed: int) -> None:
         plan = [] if proposal.path is None else self._as_cells(proposal.path)
         # model_construct: the data is ours and already typed; validating a 10^5-cell plan would
         # hold the GIL for a good part of a second and stall the service's event loop.
@@ -235,7 +168,7 @@ class _Run:
             horizon=proposal.horizon,
             plan=plan,
             executed=executed,
-            obstacles_considered=proposal.considered,
+            obstacles_considered=list(proposal.considered),
             expanded=proposal.expanded,
         )
         self.intervals.append(interval)
@@ -245,7 +178,7 @@ class _Run:
     def _execute(self, moves: IntArray) -> bool:
         """Move the robot through the true world; True if it is hit."""
         truth = self.world.true_field
-        corner_cutting = self.world.scenario.robot.corner_cutting
+        corner_cutting = self.world.corner_cutting
         for i, (x, y) in enumerate(moves):
             if i & 4095 == 4095:
                 self._check_deadline()
@@ -272,30 +205,85 @@ class _Run:
             path_length=length,
             trajectory=self.trajectory,
             intervals=self.intervals,
-            verified=verify(
-                self.trajectory, self.world.true_field, self.world.scenario.robot.corner_cutting
-            ),
+            verified=verify(self.trajectory, self.world.true_field, self.world.corner_cutting),
             stats=Stats(
                 planning_ms=self.planning_s * 1000.0,
                 expanded=self.expanded,
                 replans=max(0, len(self.intervals) - 1),
             ),
-            planner=self.world.scenario.planner.name,
+            planner=self.world.planner_name,
             message=message,
         )
 
 
-def _read_decision(decision: object, name: str) -> tuple[int, list[str]]:
-    if isinstance(decision, StepDecision):
-        steps, considered = decision.steps, [str(c) for c in decision.considered]
-    else:
-        steps, considered = decision, []  # type: ignore[assignment]
-    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
-        raise PluginError(
-            f"step policy {name!r} returned {steps!r}; expected an int >= 1",
-            field="planner.step_policy",
-        )
-    return int(steps), considered
+def situation_in(
+    world: World,
+    *,
+    time: int = 0,
+    position: Cell | None = None,
+    goal: Cell | None = None,
+    field: tuple[IntArray, PaddedGrid] | None = None,
+    obstacles: tuple[ObstacleView, ...] | None = None,
+    previous_plan: IntArray | None = None,
+    deadline: float | None = None,
+) -> Situation:
+    """A planner's situation in ``world``; by default the robot at its start at t = 0, on the
+    field known then (``field`` is a version of it with its padded grid)."""
+    goal = world.goal if goal is None else goal
+    known, grid = field if field is not None else (world.known_field, None)
+    return Situation(
+        time=time,
+        position=world.start if position is None else position,
+        goal=goal,
+        field=known,
+        grid=grid if grid is not None else padded_grid(known, world.moves),
+        moves=world.moves,
+        heuristic=world.search_heuristic(goal),
+        obstacles=obstacles
+        if obstacles is not None
+        else tuple(world.obstacle_view(o) for o in world.known_obstacles),
+        hazard_field=world.hazard_field,
+        previous_plan=previous_plan,
+        max_time=world.max_time,
+        deadline=deadline,
+    )
+
+
+def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, int]) -> str | None:
+    """What is wrong with a planner's proposal, in words, or None: it is a ``Proposal`` whose
+    path starts at the robot and moves by the robot's moves (or waits) over grid cells."""
+    if not isinstance(proposal, Proposal):
+        return f"propose() returned {type(proposal).__name__}, expected a caplan.plugin.Proposal"
+    if isinstance(proposal.step, bool) or not isinstance(proposal.step, int | np.integer):
+        return f"step is {proposal.step!r}, expected an int"
+    if proposal.path is None:
+        return None
+    path = np.asarray(proposal.path)
+    if path.ndim != 2 or path.shape[1:] != (2,) or len(path) == 0:
+        return f"path has shape {path.shape}, expected (n, 2) cells"
+    if not np.issubdtype(path.dtype, np.integer):
+        return f"path holds {path.dtype} values, expected integer cells"
+    if tuple(int(v) for v in path[0]) != situation.position:
+        return f"path starts at {path[0].tolist()}, not at the robot {list(situation.position)}"
+    height, width = shape
+    outside = (path[:, 0] < 0) | (path[:, 0] >= width) | (path[:, 1] < 0) | (path[:, 1] >= height)
+    if outside.any():
+        return f"path leaves the grid at {path[int(np.argmax(outside))].tolist()}"
+    bad = _bad_move(np.diff(path, axis=0), situation.moves)
+    if bad is not None:
+        return f"path moves from {path[bad].tolist()} to {path[bad + 1].tolist()}: not a robot move"
+    if len(path) < 2 or proposal.step < 1:  # the robot is not at the goal: nothing would happen
+        return f"the proposal moves nothing (path of {len(path)} cells, step {proposal.step})"
+    return None
+
+
+def _bad_move(steps: IntArray, moves: Moves) -> int | None:
+    """Index of the first step that is neither a wait nor one of ``moves``, or None."""
+    if len(steps) == 0:
+        return None
+    allowed = np.vstack([moves.offsets, np.zeros((1, 2), dtype=np.int64)])
+    ok = (steps[:, None, :] == allowed[None, :, :]).all(axis=2).any(axis=1)
+    return None if ok.all() else int(np.argmin(ok))
 
 
 def run(

@@ -14,6 +14,7 @@ Every error carries a stable ``code``, the ``field`` it is about as a dotted pat
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 __all__ = [
@@ -87,6 +88,17 @@ class BrokenPluginError(PluginError):
 
 class PlanningTimeout(CaplanError):
     code = "TIMEOUT"
+
+    def __init__(
+        self, message: str = "planning did not finish within the deadline", **context: Any
+    ) -> None:
+        super().__init__(message, **context)
+
+    @classmethod
+    def check(cls, deadline: float | None) -> None:
+        """Raise if ``deadline`` (a ``time.monotonic()`` value, None = none) has passed."""
+        if deadline is not None and time.monotonic() > deadline:
+            raise cls()
 
 
 def format_loc(loc: tuple[int | str, ...] | list[int | str]) -> str:

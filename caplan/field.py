@@ -10,25 +10,30 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from decimal import Decimal
 from fractions import Fraction
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from caplan.kernels import (
+    NEVER,
     padded_values,
     ring_spread,
     spread_keys,
     spread_min_into,
     sweep_keys,
 )
-from caplan.plugin import NeighborhoodPlugin
+
+if TYPE_CHECKING:  # the plugin protocols import the search layer, which reads this module
+    from caplan.plugin import NeighborhoodPlugin
 
 __all__ = [
     "NEVER",
+    "UNIT_MOORE",
     "ObstacleModel",
     "bfs_steps",
     "build_field",
@@ -38,8 +43,6 @@ __all__ = [
     "occupied_at",
 ]
 
-NEVER = np.int64(2**62)
-"""Occupancy time of a cell that is never occupied (and 'unreached' for distances)."""
 
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
@@ -57,29 +60,33 @@ class ObstacleModel:
     appears_at: int
     max_extent: int | None
     through_walls: bool
+    checked_offsets: IntArray | None = field(default=None, compare=False, repr=False)
+    """The neighbourhood's offsets as compiled (checked once); None: ask the plugin."""
 
     @cached_property
     def offsets(self) -> IntArray:
         # Asked for often (grouping, spreading, step policies); a plugin builds it afresh.
+        if self.checked_offsets is not None:
+            return self.checked_offsets
         return _offsets_of(self.neighborhood)
 
 
-_BUILTIN_OFFSETS: dict[tuple[type, str], IntArray] = {}
+_PURE_OFFSETS: dict[tuple[type, str], IntArray] = {}
 
 
 def _offsets_of(hood: NeighborhoodPlugin) -> IntArray:
-    """A neighbourhood's offsets; the built-ins' (a function of their params) computed once."""
-    cls = type(hood)
-    if cls.__module__ != "caplan.plugins.neighborhoods":
+    """A neighbourhood's offsets, computed once per parameters where the plugin declares
+    ``pure_offsets`` (its offsets depend on its parameters alone)."""
+    if not getattr(hood, "pure_offsets", False):
         return np.asarray(hood.offsets(), dtype=np.int64).reshape(-1, 2)
-    key = (cls, repr(hood.params))
-    cached = _BUILTIN_OFFSETS.get(key)
+    key = (type(hood), repr(hood.params))
+    cached = _PURE_OFFSETS.get(key)
     if cached is None:
-        if len(_BUILTIN_OFFSETS) > 256:
-            _BUILTIN_OFFSETS.clear()
+        if len(_PURE_OFFSETS) > 256:
+            _PURE_OFFSETS.clear()
         cached = np.asarray(hood.offsets(), dtype=np.int64).reshape(-1, 2)
         cached.setflags(write=False)
-        _BUILTIN_OFFSETS[key] = cached
+        _PURE_OFFSETS[key] = cached
     return cached
 
 
@@ -180,7 +187,8 @@ def _group_key(obstacle: ObstacleModel) -> tuple[object, ...]:
     return (shape, obstacle.through_walls, obstacle.rate, obstacle.max_extent, when)
 
 
-_UNIT_MOORE = frozenset((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+UNIT_MOORE = frozenset((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+"""The eight unit offsets: the Moore neighbourhood of range 1 (and the 8-connected robot)."""
 _UNIT_VON_NEUMANN = frozenset({(1, 0), (-1, 0), (0, 1), (0, -1)})
 
 
@@ -217,11 +225,11 @@ def _spread_group(
     keys = np.concatenate([np.full(len(o.seed), o.appears_at * p, dtype=np.int64) for o in group])
     shape = frozenset(map(tuple, offsets.tolist()))
     edge = int(q)
-    if first.through_walls and shape in (_UNIT_MOORE, _UNIT_VON_NEUMANN):
+    if first.through_walls and shape in (UNIT_MOORE, _UNIT_VON_NEUMANN):
         # Through walls a unit neighbourhood needs no queue: two raster sweeps are exact.
         value = _sweep_buffer(scratch, (height + 2 * pad) * pwidth)
         np.minimum.at(value, src, keys)
-        sweep_keys(value, pad, pwidth, height, width, shape == _UNIT_MOORE, edge)
+        sweep_keys(value, pad, pwidth, height, width, shape == UNIT_MOORE, edge)
     else:
         order = np.argsort(keys, kind="stable")
         value = padded_values(None if first.through_walls else ~walls, (height, width), pad, -1)
@@ -248,7 +256,7 @@ def _ring_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
     if not (obstacle.through_walls and obstacle.max_extent is None and len(obstacle.seed) == 1):
         return False
     shape = frozenset(map(tuple, obstacle.offsets.tolist()))
-    if shape not in (_UNIT_MOORE, _UNIT_VON_NEUMANN):
+    if shape not in (UNIT_MOORE, _UNIT_VON_NEUMANN):
         return False
     p, q = obstacle.rate.numerator, obstacle.rate.denominator
     return bool(obstacle.appears_at + (height + width + 2) * q + p < 2**61)
@@ -262,7 +270,7 @@ def _add_rings(height: int, width: int, singles: list[ObstacleModel], field: Int
     (it may need two steps for one Moore step). Exact rates are compared through their ranks.
     Fastest first, so that later ones stop soon.
     """
-    moore = [frozenset(map(tuple, o.offsets.tolist())) == _UNIT_MOORE for o in singles]
+    moore = [frozenset(map(tuple, o.offsets.tolist())) == UNIT_MOORE for o in singles]
     order = sorted(range(len(singles)), key=lambda i: (-singles[i].rate, not moore[i]))
     against_moore = [o.rate if m else o.rate / 2 for o, m in zip(singles, moore, strict=True)]
     values = sorted({o.rate for o in singles} | set(against_moore))

@@ -18,13 +18,14 @@ import numpy.typing as npt
 
 from caplan._jit import njit
 
-__all__ = ["padded_values", "ring_spread", "spread_keys", "spread_min_into", "sweep_keys"]
+__all__ = ["NEVER", "padded_values", "ring_spread", "spread_keys", "spread_min_into", "sweep_keys"]
 
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
 I32Array = npt.NDArray[np.int32]
 
-_NEVER = np.int64(2**62)
+NEVER = np.int64(2**62)
+"""Occupancy time of a cell that is never occupied (and 'unreached' for distances)."""
 
 
 def padded_values(
@@ -36,9 +37,9 @@ def padded_values(
     out = np.full((height + 2 * pad, width + 2 * pad), border, dtype=np.int64)
     inner = out[pad : pad + height, pad : pad + width]
     if passable is None:
-        inner[...] = _NEVER
+        inner[...] = NEVER
     else:
-        inner[...] = np.where(passable, _NEVER, np.int64(-1))
+        inner[...] = np.where(passable, NEVER, np.int64(-1))
     return out.reshape(-1)
 
 

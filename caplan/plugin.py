@@ -24,31 +24,47 @@ absolute column and row differences, as float arrays)::
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
 
 from caplan.errors import BrokenPluginError, CaplanError
+from caplan.search import (
+    KernelHeuristic,
+    Moves,
+    PaddedGrid,
+    SearchOutcome,
+    search_cells,
+    search_labels,
+)
 
 __all__ = [
     "API_VERSION",
     "GROUPS",
+    "CostKind",
     "HeuristicPlugin",
+    "KernelForm",
     "NeighborhoodPlugin",
     "NoParams",
     "ObstacleView",
+    "PlannerPlugin",
+    "PlannerSetup",
     "Plugin",
+    "Proposal",
+    "Situation",
     "StepContext",
     "StepDecision",
     "StepPolicyPlugin",
     "offset_lengths",
     "plugin_call",
+    "step_context",
+    "step_decision_problem",
 ]
 
 API_VERSION = 1
@@ -57,6 +73,8 @@ API_VERSION = 1
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
+CostKind = Literal["length", "steps"]
+"""What a planner minimises, so what its heuristic must not overestimate: path length or steps."""
 
 
 class NoParams(BaseModel):
@@ -82,6 +100,9 @@ class NeighborhoodPlugin(Plugin):
     """A neighbourhood: a set of ``(dx, dy)`` offsets, used for obstacle spread and robot moves."""
 
     kind = "neighborhood"
+    pure_offsets: ClassVar[bool] = False
+    """Declare True when ``offsets()`` depends on the parameters alone: caplan then computes it
+    once per distinct parameters instead of once per obstacle and request."""
 
     def offsets(self) -> IntArray:
         """An ``(n, 2)`` int array of ``(dx, dy)``, no ``(0, 0)``, no repeats."""
@@ -96,10 +117,27 @@ class NeighborhoodPlugin(Plugin):
         return None
 
 
+@dataclass(frozen=True, slots=True)
+class KernelForm:
+    """A heuristic that is exactly ``weight`` times a norm the search kernels know.
+
+    ``norm`` is one of ``caplan.search.KERNEL_NORMS`` (octile, euclidean, chebyshev, manhattan,
+    zero). The search then computes the estimate inside the compiled loop, with no per-goal
+    array over the grid; ``caplan.testing.check_heuristic`` holds ``estimate`` equal to it.
+    """
+
+    norm: str
+    weight: float = 1.0
+
+
 class HeuristicPlugin(Plugin):
     """An estimate of the planner's cost from a cell to the goal."""
 
     kind = "heuristic"
+
+    def kernel_form(self) -> KernelForm | None:
+        """Declare the estimate as a weighted built-in norm to take the fast path (default: no)."""
+        return None
 
     def estimate(self, dx: FloatArray, dy: FloatArray) -> FloatArray:
         """Estimated cost for absolute differences ``dx`` (columns) and ``dy`` (rows)."""
@@ -189,10 +227,150 @@ class StepPolicyPlugin(Plugin):
         raise NotImplementedError
 
 
+def step_decision_problem(answer: object, known_ids: set[str]) -> tuple[str, str] | None:
+    """What is wrong with a step policy's answer - (the rule it breaks, in words) - or None."""
+    steps, considered = _decision_parts(answer)
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
+        return "steps >= 1", (
+            f"choose() returned {answer!r}; expected a StepDecision (or int) with steps an int >= 1"
+        )
+    unknown = [c for c in considered if c not in known_ids]
+    if unknown:
+        return "considered", f"considered names {unknown!r}, which are not obstacles of the context"
+    return None
+
+
+def _decision_parts(answer: object) -> tuple[object, tuple[str, ...]]:
+    if isinstance(answer, StepDecision):
+        return answer.steps, tuple(str(c) for c in answer.considered)
+    return answer, ()
+
+
+@dataclass(frozen=True, slots=True)
+class Proposal:
+    """A planner's answer at a replanning time.
+
+    ``path`` holds the positions at t, t+1, ... from the robot's position (a repeated cell is a
+    wait), or None when there is no safe path. The engine executes up to ``step`` of its moves
+    (fewer when the goal is reached or an event comes first), then asks again.
+    """
+
+    path: IntArray | None
+    step: int
+    horizon: int  # the time whose map the search treated as frozen (the arrival for exact ones)
+    considered: tuple[str, ...] = ()  # the obstacles the answer took into account
+    expanded: int = 0  # search nodes expanded
+    time_cut: bool = False  # the search gave up beyond max_time: time_limit rather than no_path
+    policy_step: int | None = None  # the step policy's own Ts, where there is one
+
+    @classmethod
+    def whole(cls, outcome: SearchOutcome, situation: Situation) -> Proposal:
+        """Execute all of a search's path (the exact planners: replan only at events)."""
+        step = 0 if outcome.path is None else len(outcome.path) - 1
+        return cls(
+            outcome.path,
+            step,
+            situation.time + step,
+            tuple(o.id for o in situation.obstacles),
+            outcome.expanded,
+            outcome.time_cut,
+        )
+
+
+@dataclass(frozen=True)
+class Situation:
+    """What a planner sees at a replanning time: the world as known then, and the robot in it.
+
+    The arrays are shared with the engine: read them, never write them. The ``search_*``
+    methods run caplan's own searches on this situation (its padded grid, its heuristic, its
+    deadline), so a planner built on them is as fast as the built-in ones.
+    """
+
+    time: int
+    position: tuple[int, int]
+    goal: tuple[int, int]
+    field: IntArray  # the known occupancy time T (height, width)
+    grid: PaddedGrid  # the same field padded for the searches, built once per version of it
+    moves: Moves
+    heuristic: FloatArray | KernelHeuristic  # for this goal, admissible for the planner's cost
+    obstacles: tuple[ObstacleView, ...]  # the obstacles known now
+    hazard_field: IntArray | None  # T of the hazard rasters alone, if any
+    previous_plan: IntArray | None  # the unexecuted rest of the last proposal (None: none)
+    max_time: int
+    deadline: float | None  # a time.monotonic() value; the searches raise PlanningTimeout past it
+
+    def search_frozen(self, horizon: int) -> SearchOutcome:
+        """Shortest path on the map predicted at ``horizon`` (cells with T > horizon open)."""
+        return search_cells(
+            self.grid, self.moves, self.heuristic, self.position, self.goal,
+            flowing=False, horizon=horizon, t0=self.time, max_time=self.max_time,
+            deadline=self.deadline,
+        )  # fmt: skip
+
+    def search_earliest(self) -> SearchOutcome:
+        """Earliest safe arrival through time (ties: shorter), by ``max_time``."""
+        return search_cells(
+            self.grid, self.moves, self.heuristic, self.position, self.goal,
+            flowing=True, t0=self.time, max_time=self.max_time, deadline=self.deadline,
+        )  # fmt: skip
+
+    def search_shortest(self) -> SearchOutcome:
+        """Least path length through time, entering cells only while they are free."""
+        return search_labels(
+            self.grid, self.moves, self.heuristic, self.position, self.goal,
+            t0=self.time, max_time=self.max_time, deadline=self.deadline,
+        )  # fmt: skip
+
+
+def step_context(situation: Situation, path: IntArray) -> StepContext:
+    """The step policy's view of ``situation`` with the robot's current plan ``path``."""
+    return StepContext(
+        time=situation.time,
+        position=situation.position,
+        goal=situation.goal,
+        path=path,
+        obstacles=situation.obstacles,
+        occupancy=situation.field,
+        hazard_occupancy=situation.hazard_field,
+        robot_offsets=situation.moves.offsets,
+        max_time=situation.max_time,
+    )
+
+
+@dataclass(frozen=True)
+class PlannerSetup:
+    """What a planner may use once, when a plan starts (``PlannerPlugin.setup``)."""
+
+    step_policy: Callable[[], StepPolicyPlugin]  # builds the scenario's planner.step_policy
+    moves: Moves
+    max_time: int
+
+
+class PlannerPlugin(Plugin):
+    """A planner: proposes the robot's next moves from what it knows; the engine runs it.
+
+    The engine calls ``setup`` once, then ``propose`` at t = 0 and again whenever the moves it
+    proposed are used up, an event arrives or the goal moves. A proposal's path is checked when
+    it is used (it starts at the robot, each move is one of the robot's or a wait) and executed
+    through the true world; every result is verified independently of the planner.
+    """
+
+    kind = "planner"
+    cost: ClassVar[CostKind] = "length"
+    """What the planner minimises: its default heuristic is the tightest admissible for this."""
+
+    def setup(self, setup: PlannerSetup) -> None:
+        """Once per plan, before the first proposal (build helpers, e.g. a step policy)."""
+
+    def propose(self, situation: Situation) -> Proposal:
+        raise NotImplementedError
+
+
 GROUPS: dict[str, type[Plugin]] = {
     "caplan.neighborhoods": NeighborhoodPlugin,
     "caplan.heuristics": HeuristicPlugin,
     "caplan.step_policies": StepPolicyPlugin,
+    "caplan.planners": PlannerPlugin,
 }
 """Entry-point group -> the base class its plugins derive from."""
 

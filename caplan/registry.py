@@ -212,6 +212,11 @@ class Registry:
     def names(self, group: str) -> list[str]:
         return sorted(n for (g, n), p in self._chosen.items() if g == group and p.status == "ok")
 
+    def distribution_of(self, group: str, name: str) -> str | None:
+        """The distribution that provides plugin ``name`` of ``group`` (None: no such plugin)."""
+        plugin = self._chosen.get((group, name))
+        return None if plugin is None else plugin.entry.distribution
+
     def get(self, group: str, name: str, *, field: str | None = None) -> type[Plugin]:
         plugin = self._chosen.get((group, name))
         if plugin is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import Annotated, Any, Literal, get_args
+from typing import Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
@@ -29,7 +29,6 @@ __all__ = [
     "MAX_RATE",
     "MAX_STEPS",
     "PASSABLE_CHARS",
-    "PLANNERS",
     "AddObstacleEvent",
     "Cell",
     "Event",
@@ -38,7 +37,6 @@ __all__ = [
     "Limits",
     "MoveGoalEvent",
     "Obstacle",
-    "PlannerName",
     "PlannerSpec",
     "PluginSpec",
     "Robot",
@@ -291,20 +289,25 @@ class MoveGoalEvent(_Model):
 Event = Annotated[AddObstacleEvent | MoveGoalEvent, Field(discriminator="type")]
 
 
-PlannerName = Literal["adaptive", "exact_time", "exact_length"]
-PLANNERS: tuple[str, ...] = get_args(PlannerName)
-"""The planners by name (SPEC section 5); the one list every caller checks against."""
-
-
 class PlannerSpec(_Model):
     model_config = ConfigDict(extra="allow")
 
-    name: PlannerName = "adaptive"
+    name: str = Field(
+        default="adaptive",
+        min_length=1,
+        max_length=200,
+        description="a planner plugin (caplan.planners): adaptive, exact_time, exact_length, ...",
+    )
     heuristic: PluginSpec | None = Field(
         default=None, description="default: the tightest admissible built-in"
     )
     step_policy: PluginSpec = Field(default_factory=lambda: _spec("paper"))
     allow_inadmissible: bool = False
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The planner plugin's own parameters: every key not declared above."""
+        return dict(self.model_extra or {})
 
 
 class Limits(_Model):
@@ -383,8 +386,6 @@ def load_scenario(data: Scenario | dict[str, Any]) -> Scenario:
         details = [_describe(e) for e in exc.errors(include_url=False)]
         first = details[0]
         code = None
-        if first["field"] == "planner.name" and first["type"] == "literal_error":
-            code = "UNKNOWN_PLUGIN"  # a planner is chosen by name, like the plugin kinds
         message = first["message"]
         if "value" in first:
             message = f"{message} (got {_short(first['value'])})"

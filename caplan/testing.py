@@ -15,7 +15,7 @@ plugin classes into a registry without installing them, to try them in ``caplan.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Literal
 
 import numpy as np
@@ -29,11 +29,14 @@ from caplan.plugin import (
     GROUPS,
     HeuristicPlugin,
     NeighborhoodPlugin,
+    PlannerPlugin,
     Plugin,
     StepContext,
     StepDecision,
     StepPolicyPlugin,
     offset_lengths,
+    step_context,
+    step_decision_problem,
 )
 from caplan.registry import (
     LoadedPlugin,
@@ -49,6 +52,7 @@ __all__ = [
     "check_declaration",
     "check_heuristic",
     "check_neighborhood",
+    "check_planner",
     "check_plugin",
     "check_step_policy",
     "example_params",
@@ -335,6 +339,7 @@ def check_heuristic(
     costs = offset_lengths(offsets) if cost == "length" else np.ones(len(offsets))
     label = robot if not isinstance(robot, np.ndarray) else f"offsets {offsets.tolist()}"
     base = f"robot={label!r}, cost={cost!r}, params={dict(params or {})!r}"
+    _check_kernel_form(plugin_cls, plugin, base)
     factor = float(plugin.admissibility_factor(offsets, costs))
     if not np.isfinite(factor) or factor > 1.0 + _TOLERANCE:
         raise NotAdmissibleError(
@@ -391,6 +396,36 @@ def check_heuristic(
     return factor
 
 
+_NORMS: dict[str, Callable[[FloatArray, FloatArray], FloatArray]] = {
+    "octile": lambda dx, dy: dx + dy + (np.sqrt(2.0) - 2.0) * np.minimum(dx, dy),
+    "euclidean": np.hypot,
+    "chebyshev": np.maximum,
+    "manhattan": lambda dx, dy: dx + dy,
+    "zero": lambda dx, dy: np.zeros_like(dx),
+}
+
+
+def _check_kernel_form(plugin_cls: type[Plugin], plugin: HeuristicPlugin, case: str) -> None:
+    """A declared ``kernel_form`` is a promise: the kernels will compute that norm instead."""
+    form = plugin.kernel_form()
+    if form is None:
+        return
+    norm = _NORMS.get(form.norm)
+    if norm is None:
+        raise ContractError(
+            plugin_cls, "kernel_form", case,
+            f"norm {form.norm!r} is not one the kernels know ({', '.join(_NORMS)})",
+        )  # fmt: skip
+    dy, dx = np.indices((21, 21), dtype=np.float64).reshape(2, -1)
+    expect = form.weight * norm(dx, dy)
+    got = np.asarray(plugin.estimate(dx, dy), dtype=np.float64)
+    if got.shape != expect.shape or not np.allclose(got, expect, rtol=1e-9, atol=1e-9):
+        raise ContractError(
+            plugin_cls, "kernel_form", case,
+            f"estimate() differs from {form.weight} x {form.norm}, which kernel_form declares",
+        )  # fmt: skip
+
+
 def _random_scenario(rng: np.random.Generator) -> dict[str, Any]:
     width, height = int(rng.integers(6, 20)), int(rng.integers(6, 20))
     walls = rng.random((height, width)) < 0.12
@@ -425,7 +460,7 @@ def _random_scenario(rng: np.random.Generator) -> dict[str, Any]:
 
 def _contexts(rng: np.random.Generator, registry: Registry) -> tuple[str, StepContext]:
     from caplan.core import prepare  # the engine's own world compilation
-    from caplan.search import search_cells
+    from caplan.engine import situation_in
 
     scenario = _random_scenario(rng)
     world = prepare(scenario, registry=registry)
@@ -434,34 +469,14 @@ def _contexts(rng: np.random.Generator, registry: Registry) -> tuple[str, StepCo
     if len(open_now) == 0:  # everything is taken by then: ask at the start instead
         t, open_now = 0, np.array([[scenario["start"][1], scenario["start"][0]]])
     y, x = (int(v) for v in open_now[rng.integers(len(open_now))])
-    goal = (int(scenario["goal"][0]), int(scenario["goal"][1]))
-    found = search_cells(
-        world.known_field,
-        world.moves,
-        world.heuristic_to(goal),
-        (x, y),
-        goal,
-        flowing=False,
-        horizon=t,
-        t0=t,
-        max_time=world.max_time,
-    )
-    path = found.path if found.path is not None else np.array([(x, y), goal], dtype=np.int64)
-    ctx = StepContext(
-        time=t,
-        position=(x, y),
-        goal=goal,
-        path=np.asarray(path, dtype=np.int64),
-        obstacles=tuple(world.obstacle_view(o) for o in world.known_obstacles),
-        occupancy=world.known_field,
-        hazard_occupancy=world.hazard_field,
-        robot_offsets=world.moves.offsets,
-        max_time=world.max_time,
-    )
+    situation = situation_in(world, time=t, position=(x, y))
+    found = situation.search_frozen(t)
+    path = found.path if found.path is not None else np.array([(x, y), world.goal])
+    ctx = step_context(situation, np.asarray(path, dtype=np.int64))
     w, h = world.width, world.height
     where = (
         f"random world {w}x{h}, {len(ctx.obstacles)} obstacles, t={t}, robot at [{x}, {y}], "
-        f"goal {list(goal)}"
+        f"goal {list(world.goal)}"
     )
     return where, ctx
 
@@ -469,28 +484,12 @@ def _contexts(rng: np.random.Generator, registry: Registry) -> tuple[str, StepCo
 def _read(
     plugin_cls: type[Plugin], answer: object, case: str, ctx: StepContext
 ) -> tuple[int, tuple[str, ...]]:
-    steps: object = answer
-    considered: tuple[str, ...] = ()
+    problem = step_decision_problem(answer, {o.id for o in ctx.obstacles})
+    if problem is not None:
+        raise ContractError(plugin_cls, problem[0], case, problem[1])
     if isinstance(answer, StepDecision):
-        steps, considered = answer.steps, tuple(answer.considered)
-    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
-        raise ContractError(
-            plugin_cls,
-            "steps >= 1",
-            case,
-            f"choose() returned {answer!r}; expected a StepDecision (or int) with "
-            "steps an int >= 1",
-        )
-    ids = {o.id for o in ctx.obstacles}
-    unknown = [c for c in considered if c not in ids]
-    if unknown:
-        raise ContractError(
-            plugin_cls,
-            "considered",
-            case,
-            f"considered names {unknown!r}, which are not obstacles of the context",
-        )
-    return int(steps), considered
+        return int(answer.steps), tuple(str(c) for c in answer.considered)
+    return int(answer), ()  # type: ignore[call-overload]
 
 
 def check_step_policy(
@@ -536,6 +535,81 @@ def check_step_policy(
     return chosen
 
 
+def check_planner(
+    plugin_cls: type[PlannerPlugin],
+    params: Params = None,
+    *,
+    cases: int = 12,
+    seed: int = 0,
+    registry: Registry | None = None,
+) -> list[str]:
+    """Plans of random worlds compiled by caplan (walls, spreading obstacles, hazard rasters,
+    4- and 8-connected robots, no surprises): each ends without an error, its trajectory passes
+    the independent verifier (legal moves, never on an occupied cell, at the goal when it says
+    reached), and the same scenario gives the same result twice.
+
+    Returns the status of each case.
+    """
+    from caplan.core import plan, prepare
+
+    registry = registry_with(plugin_cls, base=registry)
+    rng = np.random.default_rng(seed)
+    statuses: list[str] = []
+    for i in range(cases):
+        scenario = _random_scenario(rng)
+        scenario["planner"] = {"name": plugin_cls.name, **dict(params or {})}
+        case = f"params={dict(params or {})!r}, case {i}: {_describe(scenario)}, seed={seed}"
+        first, second = (_plan_checked(plugin_cls, plan, scenario, registry, case) for _ in "ab")
+        if first.model_dump(exclude={"stats"}) != second.model_dump(exclude={"stats"}):
+            raise ContractError(plugin_cls, "deterministic", case, "two runs gave two results")
+        world = prepare(scenario, registry=registry)
+        problem = _trajectory_problem(first, world)
+        if problem is not None:
+            raise ContractError(plugin_cls, "verified", case, problem)
+        statuses.append(first.status)
+    return statuses
+
+
+def _describe(scenario: dict[str, Any]) -> str:
+    rows = scenario["grid"]["walls"]
+    return (
+        f"random world {len(rows[0])}x{len(rows)}, {len(scenario['obstacles'])} obstacles, "
+        f"start {scenario['start']}, goal {scenario['goal']}"
+    )
+
+
+def _plan_checked(
+    plugin_cls: type[Plugin], plan: Any, scenario: dict[str, Any], registry: Registry, case: str
+) -> Any:
+    from caplan.errors import CaplanError
+
+    try:
+        return plan(scenario, registry=registry)
+    except CaplanError as exc:
+        raise ContractError(plugin_cls, "plans", case, f"{exc.code}: {exc}") from exc
+    except Exception as exc:  # pragma: no cover - plugin_call turns these into CaplanErrors
+        raise ContractError(plugin_cls, "plans", case, f"{type(exc).__name__}: {exc}") from exc
+
+
+def _trajectory_problem(result: Any, world: Any) -> str | None:
+    from caplan.verify import illegal_move, verify
+
+    trajectory = [tuple(c) for c in result.trajectory]
+    bad = illegal_move(trajectory, world.moves.offsets)
+    if bad is not None:
+        return (
+            f"the move to t={bad} ({trajectory[bad - 1]} -> {trajectory[bad]}) is not a robot move"
+        )
+    verdict = verify(trajectory, world.true_field, world.corner_cutting)
+    if not verdict.collision_free:
+        hit = verdict.first_collision
+        assert hit is not None
+        return f"the trajectory enters an occupied cell {list(hit.cell)} at t={hit.time}"
+    if result.status == "reached" and trajectory[-1] != world.goal:
+        return f"status reached but the trajectory ends at {trajectory[-1]}, not the goal"
+    return None
+
+
 def check_plugin(plugin_cls: type[Plugin], params: Params = None, **options: Any) -> object:
     """The check for the plugin's kind (``robot=``/``cost=`` apply to heuristics)."""
     if issubclass(plugin_cls, NeighborhoodPlugin):
@@ -544,6 +618,8 @@ def check_plugin(plugin_cls: type[Plugin], params: Params = None, **options: Any
         return check_heuristic(plugin_cls, params, **options)
     if issubclass(plugin_cls, StepPolicyPlugin):
         return check_step_policy(plugin_cls, params, **options)
+    if issubclass(plugin_cls, PlannerPlugin):
+        return check_planner(plugin_cls, params, **options)
     raise TypeError(f"{plugin_cls!r} is not a caplan plugin class")
 
 

@@ -1,20 +1,22 @@
-"""Compile a validated scenario into a world: arrays, built plugins, checked geometry.
+"""Compile a validated scenario into a World: plain arrays and built plugins, checked once.
 
-This is where the checks that need several fields at once live (a start inside the grid and
-free at t = 0, seeds on the grid, plugins that exist, a heuristic admissible for the planner's
-cost), each raising ``ScenarioError`` with the field it is about.
+``compile_world`` is a pipeline of small steps, each with one job: limits, walls and the two
+endpoints, the fields (obstacles, hazard rasters, events), the cells free at t = 0, the robot's
+moves, the planner, its heuristic. ``compile_fields`` is the part that needs no robot and no
+planner: ``caplan.predict`` uses it alone. The checks that need several fields at once live here,
+each raising ``ScenarioError`` with the field it is about.
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import Any, Literal, cast
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
 
-from caplan.errors import BrokenPluginError, LimitExceeded, ScenarioError
+from caplan.errors import LimitExceeded, PluginError, ScenarioError
 from caplan.field import (
     NEVER,
     ObstacleModel,
@@ -25,23 +27,42 @@ from caplan.field import (
 from caplan.grid import walls_array
 from caplan.limits import InputLimits
 from caplan.plugin import (
+    CostKind,
     HeuristicPlugin,
     NeighborhoodPlugin,
     ObstacleView,
+    PlannerPlugin,
+    PlannerSetup,
     StepPolicyPlugin,
-    offset_lengths,
     plugin_call,
 )
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
-from caplan.scenario import AddObstacleEvent, Cell, Obstacle, Scenario, rate_fraction
-from caplan.search import Moves, kernel_heuristic
+from caplan.scenario import (
+    AddObstacleEvent,
+    Cell,
+    Event,
+    Hazard,
+    Obstacle,
+    PlannerSpec,
+    PluginSpec,
+    Robot,
+    Scenario,
+    rate_fraction,
+)
+from caplan.search import KernelHeuristic, Moves
 
-__all__ = ["GoalChange", "Moves", "ObstacleArrival", "World", "compile_world"]
+__all__ = [
+    "Fields",
+    "GoalChange",
+    "ObstacleArrival",
+    "World",
+    "compile_fields",
+    "compile_world",
+]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
-CostKind = Literal["length", "steps"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +72,11 @@ class ObstacleArrival:
     at: int
     obstacle: ObstacleModel
     occupancy: IntArray  # its T alone, computed once
+    event_index: int = 0  # its event's place in the scenario's list
+
+    @property
+    def where(self) -> str:
+        return f"events[{self.event_index}].obstacle"
 
 
 @dataclass(frozen=True)
@@ -59,24 +85,64 @@ class GoalChange:
     goal: Cell
 
 
-@dataclass
-class World:
-    scenario: Scenario
+@dataclass(frozen=True)
+class Fields:
+    """Everything that occupies cells over time: what is known at t = 0, and the truth."""
+
     walls: BoolGrid
-    known_obstacles: list[ObstacleModel]
+    known_obstacles: tuple[ObstacleModel, ...]
     known_field: IntArray  # T of what the planner knows at t = 0
     hazard_field: IntArray | None  # T of the hazard rasters alone
     true_field: IntArray  # T of everything, surprises included (for verification)
-    arrivals: list[ObstacleArrival]
-    goal_changes: list[GoalChange]
+    arrivals: tuple[ObstacleArrival, ...]  # surprises, by time
+    goal_changes: tuple[GoalChange, ...]  # by time
+
+
+@dataclass
+class World:
+    """A scenario compiled: what the engine runs and what it verifies against."""
+
+    fields: Fields
+    start: Cell
+    goal: Cell
     moves: Moves
+    corner_cutting: bool
+    planner: PlannerPlugin
+    planner_name: str
     heuristic: HeuristicPlugin
     heuristic_name: str
-    heuristic_scale: float
-    cost_kind: CostKind
-    step_policy: StepPolicyPlugin | None
+    heuristic_scale: float  # the factor that makes the heuristic admissible for the cost
     max_time: int
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
+
+    # The fields' arrays under their usual names (every caller reads them).
+    @property
+    def walls(self) -> BoolGrid:
+        return self.fields.walls
+
+    @property
+    def known_field(self) -> IntArray:
+        return self.fields.known_field
+
+    @property
+    def true_field(self) -> IntArray:
+        return self.fields.true_field
+
+    @property
+    def hazard_field(self) -> IntArray | None:
+        return self.fields.hazard_field
+
+    @property
+    def known_obstacles(self) -> tuple[ObstacleModel, ...]:
+        return self.fields.known_obstacles
+
+    @property
+    def arrivals(self) -> tuple[ObstacleArrival, ...]:
+        return self.fields.arrivals
+
+    @property
+    def goal_changes(self) -> tuple[GoalChange, ...]:
+        return self.fields.goal_changes
 
     @property
     def height(self) -> int:
@@ -86,31 +152,31 @@ class World:
     def width(self) -> int:
         return int(self.walls.shape[1])
 
-    def search_heuristic(self, goal: Cell) -> Any:
-        """What the searches take: a built-in computed inside the kernel, else the array.
-
-        A built-in needs no per-goal array (66 ms on a 2000 x 2000 grid); a third party's
-        estimate is evaluated once per goal by ``heuristic_to``.
-        """
-        in_kernel = kernel_heuristic(self.heuristic, self.heuristic_scale)
-        return in_kernel if in_kernel is not None else self.heuristic_to(goal)
+    def search_heuristic(self, goal: Cell) -> FloatArray | KernelHeuristic:
+        """What the searches take: a norm the kernels compute (declared by the plugin's
+        ``kernel_form``), else the plugin's estimate as an array over the grid."""
+        with plugin_call(self.heuristic, "kernel_form", field="planner.heuristic"):
+            form = self.heuristic.kernel_form()
+        if form is not None:
+            in_kernel = KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
+            if in_kernel is not None:
+                return in_kernel
+        return self.heuristic_to(goal)
 
     def heuristic_to(self, goal: Cell) -> FloatArray:
-        """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility."""
+        """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility.
+
+        Checked where it is used: a plugin's NaN, infinite or negative estimate, or one of the
+        wrong size, is a ``PluginError`` naming it, never a search on garbage.
+        """
         cached = self._h_cache.get(goal)
         if cached is None:
             ys, xs = np.indices(self.walls.shape, dtype=np.float64)
             with plugin_call(self.heuristic, "estimate", field="planner.heuristic"):
                 est = self.heuristic.estimate(np.abs(xs - goal[0]), np.abs(ys - goal[1]))
-                cached = np.ascontiguousarray(
-                    np.asarray(est, dtype=np.float64).reshape(-1) * self.heuristic_scale
-                )
-            if cached.size != self.walls.size:
-                raise BrokenPluginError(
-                    f"heuristic {self.heuristic_name!r} returned {cached.size} estimates for "
-                    f"{self.walls.size} cells",
-                    field="planner.heuristic",
-                )
+                values = np.asarray(est, dtype=np.float64)
+            cached = np.ascontiguousarray(values.reshape(-1) * self.heuristic_scale)
+            _check_estimates(self.heuristic_name, values, self.walls.shape)
             self._h_cache.clear()
             self._h_cache[goal] = cached
         return cached
@@ -126,13 +192,128 @@ class World:
         )
 
 
-def _inside(cell: Cell, width: int, height: int) -> bool:
-    return 0 <= cell[0] < width and 0 <= cell[1] < height
+def _check_estimates(name: str, values: FloatArray, shape: tuple[int, ...]) -> None:
+    where = "planner.heuristic"
+    if values.shape != shape:
+        raise PluginError(
+            f"heuristic {name!r} returned estimates of shape {values.shape} for a grid of "
+            f"shape {shape}; expected one estimate per cell",
+            field=where,
+        )
+    bad = ~np.isfinite(values) | (values < 0)
+    if bad.any():
+        y, x = (int(v) for v in np.argwhere(bad)[0])
+        raise PluginError(
+            f"heuristic {name!r} estimated {values[y, x]!r} at [{x}, {y}] "
+            f"({int(bad.sum())} bad cells); expected finite estimates >= 0",
+            field=where,
+        )
 
 
-def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
+# -- the steps ------------------------------------------------------------------------------
+
+
+def compile_world(
+    scenario: Scenario,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> World:
+    """Check ``scenario`` against itself and the installed plugins; build its arrays."""
+    registry = registry or default_registry()
+    fields = compile_fields(scenario, registry, limits)
+    moves = compile_moves(scenario.robot, registry)
+    planner = build_planner(scenario.planner, registry, moves, scenario.limits.max_time)
+    heuristic, heuristic_name, scale = choose_heuristic(
+        scenario.planner, registry, moves, planner.cost
+    )
+    return World(
+        fields=fields,
+        start=scenario.start,
+        goal=scenario.goal,
+        moves=moves,
+        corner_cutting=scenario.robot.corner_cutting,
+        planner=planner,
+        planner_name=scenario.planner.name,
+        heuristic=heuristic,
+        heuristic_name=heuristic_name,
+        heuristic_scale=scale,
+        max_time=scenario.limits.max_time,
+    )
+
+
+def compile_fields(
+    scenario: Scenario,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> Fields:
+    """The walls and every occupancy-time field, start and goal checked on them: no robot, no
+    planner (``caplan.predict`` needs nothing more)."""
+    limits = limits or InputLimits()
+    check_limits(scenario, limits)
+    walls = walls_array(scenario.grid)
+    for what in ("start", "goal"):
+        check_cell(getattr(scenario, what), walls, what, what)
+    check_max_time(scenario, limits)
+    fields = _compile_fields(scenario, walls, registry or default_registry())
+    check_free_at_start(scenario, fields)
+    return fields
+
+
+def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> Fields:
+    hoods = _Neighborhoods(registry)
+    known = tuple(
+        compile_obstacle(ob, walls, f"obstacles[{i}]", hoods)
+        for i, ob in enumerate(scenario.obstacles)
+    )
+    hazards = compile_hazards(scenario.hazards, walls.shape)
+    arrivals, goal_changes = compile_events(scenario.events, walls, hoods, scenario.limits.max_time)
+    check_unique_ids(known, arrivals)
+    known_field = build_field(walls, known, hazards)
+    return Fields(
+        walls=walls,
+        known_obstacles=known,
+        known_field=known_field,
+        hazard_field=_min_of(hazards, walls.shape),
+        true_field=_with_arrivals(known_field, arrivals),
+        arrivals=arrivals,
+        goal_changes=goal_changes,
+    )
+
+
+def check_limits(scenario: Scenario, limits: InputLimits) -> None:
+    height, width = scenario.grid.shape
+    if height * width > limits.max_cells:
+        raise LimitExceeded(
+            f"the grid has {width}x{height} = {width * height} cells, more than the limit "
+            f"{limits.max_cells}",
+            field="grid",
+        )
+    for what, count, limit in (
+        ("obstacles", len(scenario.obstacles), limits.max_obstacles),
+        ("events", len(scenario.events), limits.max_events),
+        ("hazards", len(scenario.hazards), limits.max_hazards),
+    ):
+        if count > limit:
+            raise LimitExceeded(f"{count} {what}, more than the limit {limit}", field=what)
+
+
+def check_max_time(scenario: Scenario, limits: InputLimits) -> None:
+    if scenario.limits.max_time > limits.max_time:
+        raise LimitExceeded(
+            f"max_time {scenario.limits.max_time} is more than the limit {limits.max_time}",
+            field="limits.max_time",
+        )
+
+
+def _inside(cell: Cell, walls: BoolGrid) -> bool:
     height, width = walls.shape
-    if not _inside(cell, width, height):
+    return bool(0 <= cell[0] < width and 0 <= cell[1] < height)
+
+
+def check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
+    """``cell`` is on the grid and not on a wall (``what`` names it in the message)."""
+    height, width = walls.shape
+    if not _inside(cell, walls):
         raise ScenarioError(
             f"{what} [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid "
             f"(x must be 0..{width - 1}, y 0..{height - 1})",
@@ -144,48 +325,86 @@ def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
         raise ScenarioError(f"{what} [{cell[0]}, {cell[1]}] is on a wall", field=where, code=code)
 
 
-def _neighborhood(
-    registry: Registry, spec_name: str, params: dict[str, object], where: str
-) -> NeighborhoodPlugin:
-    plugin = cast(
+def check_free_at_start(scenario: Scenario, fields: Fields) -> None:
+    """Start and goal are free at t = 0 in the known world."""
+    for what, cell, code in (
+        ("start", scenario.start, "START_OCCUPIED"),
+        ("goal", scenario.goal, "GOAL_OCCUPIED"),
+    ):
+        if fields.known_field[cell[1], cell[0]] <= 0:
+            raise ScenarioError(
+                f"{what} [{cell[0]}, {cell[1]}] is occupied at t=0 (inside an obstacle's seed "
+                "or a hazard)",
+                field=what,
+                code=code,
+            )
+
+
+class _Neighborhoods:
+    """Neighbourhood plugins built once per distinct spec (obstacles share a few), with their
+    offsets asked for and checked once: the compiled obstacles carry those offsets."""
+
+    def __init__(self, registry: Registry) -> None:
+        self.registry = registry
+        self._built: dict[str, tuple[NeighborhoodPlugin, IntArray]] = {}
+
+    def get(self, spec: PluginSpec, where: str) -> tuple[NeighborhoodPlugin, IntArray]:
+        key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
+        built = self._built.get(key)
+        if built is None:
+            hood = build_neighborhood(self.registry, spec, where)
+            built = self._built[key] = (hood, neighborhood_offsets(hood, where))
+        return built
+
+
+def build_neighborhood(registry: Registry, spec: PluginSpec, where: str) -> NeighborhoodPlugin:
+    """The neighbourhood plugin of ``spec`` (its offsets are checked where they are used)."""
+    return cast(
         NeighborhoodPlugin,
-        registry.build("caplan.neighborhoods", spec_name, params, field=where),
+        registry.build("caplan.neighborhoods", spec.name, spec.params, field=where),
     )
+
+
+def neighborhood_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
+    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats."""
     with plugin_call(plugin, "offsets", field=where):
-        offsets = np.asarray(plugin.offsets(), dtype=np.int64)
-    if offsets.ndim != 2 or offsets.shape[1] != 2 or len(offsets) == 0:
-        raise ScenarioError(
-            f"neighbourhood {spec_name!r} gave offsets of shape {offsets.shape}, expected (n, 2)",
+        raw = np.asarray(plugin.offsets())
+    name = plugin.name
+    if raw.ndim != 2 or raw.shape[1:] != (2,) or len(raw) == 0:
+        raise PluginError(
+            f"neighbourhood {name!r} gave offsets of shape {raw.shape}, expected (n, 2), n >= 1",
             field=where,
         )
+    if not np.issubdtype(raw.dtype, np.integer):
+        raise PluginError(
+            f"neighbourhood {name!r} gave offsets of type {raw.dtype}, expected integers",
+            field=where,
+        )
+    offsets = raw.astype(np.int64)
     if np.any((offsets[:, 0] == 0) & (offsets[:, 1] == 0)):
-        raise ScenarioError(f"neighbourhood {spec_name!r} includes [0, 0]", field=where)
-    return plugin
+        raise PluginError(f"neighbourhood {name!r} includes [0, 0]", field=where)
+    if len(np.unique(offsets, axis=0)) != len(offsets):
+        raise PluginError(f"neighbourhood {name!r} repeats an offset", field=where)
+    return offsets
 
 
-def _obstacle(
-    registry: Registry,
+def compile_obstacle(
     obstacle: Obstacle,
     walls: BoolGrid,
     where: str,
-    hoods: dict[str, NeighborhoodPlugin],
+    hoods: _Neighborhoods,
     appears_at: int | None = None,
 ) -> ObstacleModel:
     height, width = walls.shape
     for i, cell in enumerate(obstacle.cells):
-        if not _inside(cell, width, height):
+        if not _inside(cell, walls):
             raise ScenarioError(
                 f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
                 field=f"{where}.cells[{i}]",
                 code="OUTSIDE_GRID",
             )
-    spec = obstacle.neighborhood
-    # Obstacles mostly share a few neighbourhoods: build and check each distinct one once.
-    key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
-    hood = hoods.get(key)
-    if hood is None:
-        hood = hoods[key] = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
-    assert obstacle.id is not None
+    assert obstacle.id is not None  # Scenario fills every id
+    hood, offsets = hoods.get(obstacle.neighborhood, f"{where}.neighborhood")
     return ObstacleModel(
         id=obstacle.id,
         seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
@@ -194,64 +413,171 @@ def _obstacle(
         appears_at=obstacle.appears_at if appears_at is None else appears_at,
         max_extent=obstacle.max_extent,
         through_walls=obstacle.through_walls,
+        checked_offsets=offsets,
     )
 
 
-def _check_limits(scenario: Scenario, limits: InputLimits) -> None:
-    height, width = scenario.grid.shape
-    if height * width > limits.max_cells:
-        raise LimitExceeded(
-            f"the grid has {width}x{height} = {width * height} cells, more than the limit "
-            f"{limits.max_cells}",
-            field="grid",
+def compile_hazards(hazards: list[Hazard], shape: tuple[int, int]) -> list[IntArray]:
+    """Each hazard raster's occupancy times (it must cover the grid exactly)."""
+    height, width = shape
+    out: list[IntArray] = []
+    for i, hz in enumerate(hazards):
+        rows, cols = len(hz.arrival), len(hz.arrival[0])
+        if (rows, cols) != (height, width):
+            raise ScenarioError(
+                f"arrival raster is {cols}x{rows} but the grid is {width}x{height}; "
+                "caplan does not resample",
+                field=f"hazards[{i}].arrival",
+            )
+        raw = np.array(hz.arrival, dtype=np.float64)  # None becomes NaN: never reached
+        out.append(hazard_occupancy(raw, hz.per_step))
+    return out
+
+
+def compile_events(
+    events: list[Event], walls: BoolGrid, hoods: _Neighborhoods, max_time: int
+) -> tuple[tuple[ObstacleArrival, ...], tuple[GoalChange, ...]]:
+    """The surprises and goal moves, each checked, in time order."""
+    arrivals: list[ObstacleArrival] = []
+    goal_changes: list[GoalChange] = []
+    for i, event in enumerate(events):
+        where = f"events[{i}]"
+        if event.at > max_time:
+            raise ScenarioError(
+                f"event at t={event.at} is after limits.max_time={max_time}", field=f"{where}.at"
+            )
+        if isinstance(event, AddObstacleEvent):
+            arrivals.append(_arrival(event, walls, hoods, i))
+        else:
+            check_cell(event.goal, walls, f"{where}.goal", "goal")
+            goal_changes.append(GoalChange(event.at, event.goal))
+    arrivals.sort(key=lambda a: a.at)
+    goal_changes.sort(key=lambda g: g.at)
+    return tuple(arrivals), tuple(goal_changes)
+
+
+def _arrival(
+    event: AddObstacleEvent, walls: BoolGrid, hoods: _Neighborhoods, index: int
+) -> ObstacleArrival:
+    where = f"events[{index}]"
+    given = event.obstacle.appears_at
+    if given not in (0, event.at):
+        raise ScenarioError(
+            f"an added obstacle appears when its event happens (at={event.at}); "
+            f"got appears_at={given}",
+            field=f"{where}.obstacle.appears_at",
         )
-    if len(scenario.obstacles) > limits.max_obstacles:
-        raise LimitExceeded(
-            f"{len(scenario.obstacles)} obstacles, more than the limit {limits.max_obstacles}",
-            field="obstacles",
+    model = compile_obstacle(event.obstacle, walls, f"{where}.obstacle", hoods, event.at)
+    return ObstacleArrival(event.at, model, obstacle_occupancy(model, walls), index)
+
+
+def check_unique_ids(
+    known: tuple[ObstacleModel, ...], arrivals: tuple[ObstacleArrival, ...]
+) -> None:
+    """Obstacle ids are unique over the scenario's obstacles and its surprises."""
+    named = [(f"obstacles[{i}]", m) for i, m in enumerate(known)]
+    named += [(a.where, a.obstacle) for a in sorted(arrivals, key=lambda a: a.event_index)]
+    seen: dict[str, str] = {}
+    for where, model in named:
+        if model.id in seen:
+            raise ScenarioError(
+                f"obstacle id {model.id!r} is used twice (also by {seen[model.id]})",
+                field=f"{where}.id",
+            )
+        seen[model.id] = where
+
+
+def _min_of(fields: list[IntArray], shape: tuple[int, int]) -> IntArray | None:
+    if not fields:
+        return None
+    out = np.full(shape, NEVER, dtype=np.int64)
+    for one in fields:
+        np.minimum(out, one, out=out)
+    return out
+
+
+def _with_arrivals(known: IntArray, arrivals: tuple[ObstacleArrival, ...]) -> IntArray:
+    if not arrivals:
+        return known
+    out = known.copy()
+    for arrival in arrivals:
+        np.minimum(out, arrival.occupancy, out=out)
+    return out
+
+
+def compile_moves(robot: Robot, registry: Registry) -> Moves:
+    hood = build_neighborhood(registry, robot.neighborhood, "robot.neighborhood")
+    offsets = neighborhood_offsets(hood, "robot.neighborhood")
+    return Moves.from_offsets(offsets, corner_cutting=robot.corner_cutting)
+
+
+def build_planner(
+    spec: PlannerSpec, registry: Registry, moves: Moves, max_time: int
+) -> PlannerPlugin:
+    """The planner plugin ``spec.name``, set up for this plan."""
+    planner = cast(
+        PlannerPlugin, registry.build("caplan.planners", spec.name, spec.params, field="planner")
+    )
+
+    def step_policy() -> StepPolicyPlugin:
+        sp = spec.step_policy
+        return cast(
+            StepPolicyPlugin,
+            registry.build("caplan.step_policies", sp.name, sp.params, field="planner.step_policy"),
         )
-    if len(scenario.events) > limits.max_events:
-        raise LimitExceeded(
-            f"{len(scenario.events)} events, more than the limit {limits.max_events}",
-            field="events",
-        )
-    if len(scenario.hazards) > limits.max_hazards:
-        raise LimitExceeded(
-            f"{len(scenario.hazards)} hazards, more than the limit {limits.max_hazards}",
-            field="hazards",
-        )
+
+    with plugin_call(planner, "setup", field="planner"):
+        planner.setup(PlannerSetup(step_policy=step_policy, moves=moves, max_time=max_time))
+    return planner
 
 
 _SAMPLE = np.indices((17, 17), dtype=np.float64).reshape(2, -1)
 
 
-def _choose_heuristic(
-    registry: Registry, scenario: Scenario, moves: Moves, costs: FloatArray, cost_kind: CostKind
+def choose_heuristic(
+    spec: PlannerSpec, registry: Registry, moves: Moves, cost: CostKind
 ) -> tuple[HeuristicPlugin, str, float]:
-    spec = scenario.planner.heuristic
-    offsets = moves.offsets
-    if spec is not None:
+    """The heuristic the scenario names (refused if not admissible for ``cost``), else the
+    tightest built-in once each is scaled down to admissibility."""
+    costs = np.ones(len(moves.dx)) if cost == "steps" else moves.length
+    if spec.heuristic is not None:
         plugin = cast(
             HeuristicPlugin,
-            registry.build("caplan.heuristics", spec.name, spec.params, field="planner.heuristic"),
-        )
-        with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
-            factor = float(plugin.admissibility_factor(offsets, costs))
-            per_move = np.asarray(
-                plugin.estimate(
-                    np.abs(offsets[:, 0]).astype(float), np.abs(offsets[:, 1]).astype(float)
-                )
-            )
-        if factor > 1.0 + 1e-9 and not scenario.planner.allow_inadmissible:
-            worst = int(np.argmax(per_move / costs))
-            raise ScenarioError(
-                f"heuristic {spec.name!r} is not admissible for {cost_kind} with this robot: it "
-                f"overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
-                f"{factor:.4g}; choose another or set planner.allow_inadmissible: true",
+            registry.build(
+                "caplan.heuristics", spec.heuristic.name, spec.heuristic.params,
                 field="planner.heuristic",
+            ),
+        )  # fmt: skip
+        _check_admissible(plugin, spec, moves, costs, cost)
+        return plugin, spec.heuristic.name, 1.0
+    return _tightest_builtin(registry, moves, costs)
+
+
+def _check_admissible(
+    plugin: HeuristicPlugin, spec: PlannerSpec, moves: Moves, costs: FloatArray, cost: CostKind
+) -> None:
+    offsets = moves.offsets
+    with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
+        factor = float(plugin.admissibility_factor(offsets, costs))
+        per_move = np.asarray(
+            plugin.estimate(
+                np.abs(offsets[:, 0]).astype(float), np.abs(offsets[:, 1]).astype(float)
             )
-        return plugin, spec.name, 1.0
-    # Default: the tightest built-in once each is scaled down to admissibility.
+        )
+    if factor > 1.0 + 1e-9 and not spec.allow_inadmissible:
+        assert spec.heuristic is not None
+        worst = int(np.argmax(per_move / costs))
+        raise ScenarioError(
+            f"heuristic {spec.heuristic.name!r} is not admissible for {cost} with this robot: "
+            f"it overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
+            f"{factor:.4g}; choose another or set planner.allow_inadmissible: true",
+            field="planner.heuristic",
+        )
+
+
+def _tightest_builtin(
+    registry: Registry, moves: Moves, costs: FloatArray
+) -> tuple[HeuristicPlugin, str, float]:
     best: tuple[float, str, HeuristicPlugin, float] | None = None
     for entry in registry.plugins:
         if (
@@ -261,152 +587,11 @@ def _choose_heuristic(
         ):
             continue
         plugin = cast(HeuristicPlugin, entry.cls())
-        factor = plugin.admissibility_factor(offsets, costs)
+        factor = plugin.admissibility_factor(moves.offsets, costs)
         scale = 1.0 / factor if factor > 1.0 else 1.0
         tight = float(np.sum(plugin.estimate(_SAMPLE[0], _SAMPLE[1]))) * scale
-        key = (tight, entry.entry.name)
-        if best is None or key[0] > best[0] + 1e-9:
+        if best is None or tight > best[0] + 1e-9:
             best = (tight, entry.entry.name, plugin, scale)
     if best is None:
         raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
     return best[2], best[1], best[3]
-
-
-def compile_world(
-    scenario: Scenario,
-    registry: Registry | None = None,
-    limits: InputLimits | None = None,
-) -> World:
-    """Check ``scenario`` against itself and the installed plugins; build its arrays."""
-    registry = registry or default_registry()
-    limits = limits or InputLimits()
-    _check_limits(scenario, limits)
-    walls = walls_array(scenario.grid)
-    height, width = walls.shape
-    _check_cell(scenario.start, walls, "start", "start")
-    _check_cell(scenario.goal, walls, "goal", "goal")
-    max_time = scenario.limits.max_time
-    if max_time > limits.max_time:
-        raise LimitExceeded(
-            f"max_time {max_time} is more than the limit {limits.max_time}", field="limits.max_time"
-        )
-
-    hoods: dict[str, NeighborhoodPlugin] = {}
-    known = [
-        _obstacle(registry, ob, walls, f"obstacles[{i}]", hoods)
-        for i, ob in enumerate(scenario.obstacles)
-    ]
-    hazards: list[IntArray] = []
-    for i, hz in enumerate(scenario.hazards):
-        rows, cols = len(hz.arrival), len(hz.arrival[0])
-        if (rows, cols) != (height, width):
-            raise ScenarioError(
-                f"arrival raster is {cols}x{rows} but the grid is {width}x{height}; "
-                "caplan does not resample",
-                field=f"hazards[{i}].arrival",
-            )
-        raw = np.array(hz.arrival, dtype=np.float64)  # None becomes NaN: never reached
-        hazards.append(hazard_occupancy(raw, hz.per_step))
-
-    arrivals: list[ObstacleArrival] = []
-    goal_changes: list[GoalChange] = []
-    event_obstacles: list[tuple[str, ObstacleModel]] = []
-    for i, event in enumerate(scenario.events):
-        where = f"events[{i}]"
-        if event.at > max_time:
-            raise ScenarioError(
-                f"event at t={event.at} is after limits.max_time={max_time}", field=f"{where}.at"
-            )
-        if isinstance(event, AddObstacleEvent):
-            given = event.obstacle.appears_at
-            if given not in (0, event.at):
-                raise ScenarioError(
-                    f"an added obstacle appears when its event happens (at={event.at}); "
-                    f"got appears_at={given}",
-                    field=f"{where}.obstacle.appears_at",
-                )
-            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", hoods, event.at)
-            arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
-            event_obstacles.append((f"{where}.obstacle", model))
-        else:
-            _check_cell(event.goal, walls, f"{where}.goal", "goal")
-            goal_changes.append(GoalChange(event.at, event.goal))
-    seen: dict[str, str] = {}
-    named = [(f"obstacles[{i}]", m) for i, m in enumerate(known)] + event_obstacles
-    for where, model in named:
-        if model.id in seen:
-            raise ScenarioError(
-                f"obstacle id {model.id!r} is used twice (also by {seen[model.id]})",
-                field=f"{where}.id",
-            )
-        seen[model.id] = where
-    arrivals.sort(key=lambda a: a.at)
-    goal_changes.sort(key=lambda g: g.at)
-
-    known_field = build_field(walls, known, hazards)
-    hazard_field = None
-    if hazards:
-        hazard_field = np.full(walls.shape, NEVER, dtype=np.int64)
-        for hz_field in hazards:
-            np.minimum(hazard_field, hz_field, out=hazard_field)
-    true_field = known_field
-    if arrivals:
-        true_field = known_field.copy()
-        for arrival in arrivals:
-            np.minimum(true_field, arrival.occupancy, out=true_field)
-    sx, sy = scenario.start
-    if known_field[sy, sx] <= 0:
-        raise ScenarioError(
-            f"start [{sx}, {sy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
-            field="start",
-            code="START_OCCUPIED",
-        )
-    gx, gy = scenario.goal
-    if known_field[gy, gx] <= 0:
-        raise ScenarioError(
-            f"goal [{gx}, {gy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
-            field="goal",
-            code="GOAL_OCCUPIED",
-        )
-
-    spec = scenario.robot.neighborhood
-    robot_hood = _neighborhood(registry, spec.name, spec.params, "robot.neighborhood")
-    offsets = np.asarray(robot_hood.offsets(), dtype=np.int64)
-    length = offset_lengths(offsets)
-    unit_diagonal = (np.abs(offsets[:, 0]) == 1) & (np.abs(offsets[:, 1]) == 1)
-    moves = Moves(
-        dx=np.ascontiguousarray(offsets[:, 0]),
-        dy=np.ascontiguousarray(offsets[:, 1]),
-        length=length,
-        check_corners=unit_diagonal & (not scenario.robot.corner_cutting),
-    )
-    planner = scenario.planner
-    cost_kind: CostKind = "steps" if planner.name == "exact_time" else "length"
-    costs = np.ones(len(offsets)) if cost_kind == "steps" else length
-    heuristic, heuristic_name, scale = _choose_heuristic(
-        registry, scenario, moves, costs, cost_kind
-    )
-    policy = None
-    if planner.name == "adaptive":
-        sp = planner.step_policy
-        policy = cast(
-            StepPolicyPlugin,
-            registry.build("caplan.step_policies", sp.name, sp.params, field="planner.step_policy"),
-        )
-    return World(
-        scenario=scenario,
-        walls=walls,
-        known_obstacles=known,
-        known_field=known_field,
-        hazard_field=hazard_field,
-        true_field=true_field,
-        arrivals=arrivals,
-        goal_changes=goal_changes,
-        moves=moves,
-        heuristic=heuristic,
-        heuristic_name=heuristic_name,
-        heuristic_scale=scale,
-        cost_kind=cost_kind,
-        step_policy=policy,
-        max_time=max_time,
-    )

@@ -15,7 +15,6 @@ import json
 import sys
 from pathlib import Path
 
-from caplan.core import PLANNERS
 from caplan.render import render_gif, render_png
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,6 +23,8 @@ OUT = ROOT / "docs" / "figures"
 
 ANIMATED = "paper-fig4-four-plus-two"
 AT = 40  # the moment drawn for the animated scenario: both surprises are out by then
+
+BUILTIN_PLANNERS = ("adaptive", "exact_time", "exact_length")
 
 
 def main() -> int:
@@ -38,7 +39,7 @@ def main() -> int:
         stem = source.stem
         jobs = [
             (OUT / f"{stem}.png", render_png(scenario, planner="adaptive")),
-            (OUT / f"{stem}-compare.png", render_png(scenario, compare=PLANNERS)),
+            (OUT / f"{stem}-compare.png", render_png(scenario, compare=BUILTIN_PLANNERS)),
         ]
         if stem == ANIMATED:
             jobs.append(

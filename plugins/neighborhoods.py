@@ -36,6 +36,8 @@ class Moore(NeighborhoodPlugin):
     description = "Square neighbourhood: |dx| <= range and |dy| <= range (8 moves at range 1)."
     Params = RangeParams
 
+    pure_offsets = True
+
     def offsets(self) -> IntArray:
         dx, dy = _box(self.params.range)
         keep = (dx != 0) | (dy != 0)
@@ -51,6 +53,8 @@ class VonNeumann(NeighborhoodPlugin):
     name = "von_neumann"
     description = "Diamond neighbourhood: |dx| + |dy| <= range (4 moves at range 1)."
     Params = RangeParams
+
+    pure_offsets = True
 
     def offsets(self) -> IntArray:
         k = self.params.range
@@ -97,6 +101,8 @@ class Custom(NeighborhoodPlugin):
     name = "custom"
     description = "Any list of [dx, dy] offsets (may be asymmetric, e.g. downwind spread)."
     Params = CustomParams
+
+    pure_offsets = True
 
     def offsets(self) -> IntArray:
         return np.asarray(self.params.offsets, dtype=np.int64).reshape(-1, 2)

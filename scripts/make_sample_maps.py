@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from caplan.esri import Raster, write_esri_ascii
-from caplan.rosmap import write_ros_map
+from caplan.io.esri import Raster, write_esri_ascii
+from caplan.io.rosmap import write_ros_map
 
 WIDTH, HEIGHT = 40, 24
 RESOLUTION = 0.25

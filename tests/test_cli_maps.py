@@ -15,7 +15,7 @@ import pytest
 from caplan.cli import main
 from caplan.cli._common import hazard_options, inline_hazards, read_scenario_file
 from caplan.errors import ScenarioError
-from caplan.esri import Raster, read_esri_ascii, write_esri_ascii
+from caplan.io.esri import Raster, read_esri_ascii, write_esri_ascii
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = REPO.parent / "shared" / "data"
@@ -269,7 +269,7 @@ def test_geotiff_hazard_from_the_command_line(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     pytest.importorskip("rasterio")
-    from caplan.geotiff import write_geotiff
+    from caplan.io.geotiff import write_geotiff
 
     fire = read_esri_ascii(FIRE_FROM_NORTH)
     seconds = Raster(values=fire.values * 60.0, xll=fire.xll, yll=fire.yll, cellsize=30.0)

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from caplan import prepare
 from caplan.errors import ScenarioError
-from caplan.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
+from caplan.io.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
 from caplan.field import NEVER
 
 REPO = Path(__file__).resolve().parent.parent
@@ -171,7 +171,7 @@ def test_farsite_grid_round_trip_gives_the_same_occupancy_field(
 
 def test_geotiff_round_trip(farsite: Path, tmp_path: Path) -> None:
     pytest.importorskip("rasterio")
-    from caplan.geotiff import read_geotiff, write_geotiff
+    from caplan.io.geotiff import read_geotiff, write_geotiff
 
     raster = read_esri_ascii(farsite / WIND_FROM_NORTH)
     write_geotiff(tmp_path / "fire.tif", raster)
@@ -183,7 +183,7 @@ def test_geotiff_round_trip(farsite: Path, tmp_path: Path) -> None:
 def test_geotiff_without_rasterio_says_how_to_install(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    from caplan.geotiff import read_geotiff
+    from caplan.io.geotiff import read_geotiff
 
     monkeypatch.setitem(sys.modules, "rasterio", None)  # import rasterio now fails
     with pytest.raises(ScenarioError, match=r"pip install 'caplan\[geo\]'"):

@@ -13,7 +13,7 @@ import pytest
 
 from caplan import plan
 from caplan.errors import ScenarioError
-from caplan.exports import FORMATS, Georef, export_result
+from caplan.io.exports import FORMATS, Georef, export_result
 from caplan.result import Result
 from caplan.scenario import Grid
 

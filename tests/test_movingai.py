@@ -15,7 +15,7 @@ import pytest
 from reference import astar_static, walls_of
 
 import caplan
-from caplan.grid import ScenRow, read_movingai_map, read_movingai_scen
+from caplan.io.movingai import ScenRow, read_movingai_map, read_movingai_scen
 
 MAPS = [
     "arena",

@@ -12,7 +12,7 @@ from PIL import Image
 
 from caplan import plan
 from caplan.errors import ScenarioError
-from caplan.rosmap import (
+from caplan.io.rosmap import (
     FREE,
     OCCUPIED,
     UNKNOWN,

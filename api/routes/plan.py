@@ -43,7 +43,7 @@ NDJSON = "application/x-ndjson"
 
 
 def _plan_answers() -> dict[int | str, dict[str, Any]]:
-    """The 200 answer in each format ``caplan.exports`` offers (JSON alone without it)."""
+    """The 200 answer in each format ``caplan.io.exports`` offers (JSON alone without it)."""
     result = {"$ref": "#/components/schemas/Result"}
     content: dict[str, Any] = {"application/json": {"schema": result}}
     for name, media in formats.available().items():

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from caplan.errors import ScenarioError
-from caplan.grid import read_movingai_map
+from caplan.io.movingai import read_movingai_map
 
 __all__ = [
     "HAZARD_UNITS",
@@ -64,7 +64,7 @@ def read_map(
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in _ROS_SUFFIXES or suffix in _IMAGE_SUFFIXES:
-        from caplan.rosmap import READINGS, UnknownAs, load_ros_map
+        from caplan.io.rosmap import READINGS, UnknownAs, load_ros_map
 
         if ros_thresholds not in READINGS:
             raise ScenarioError(
@@ -250,10 +250,10 @@ def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
 def _read_raster(path: str) -> Any:
     suffix = Path(path).suffix.lower()
     if suffix in (".tif", ".tiff"):
-        from caplan.geotiff import read_geotiff
+        from caplan.io.geotiff import read_geotiff
 
         return read_geotiff(path)
-    from caplan.esri import read_esri_ascii
+    from caplan.io.esri import read_esri_ascii
 
     return read_esri_ascii(path)
 

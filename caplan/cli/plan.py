@@ -1,7 +1,7 @@
 """``caplan plan SCENARIO.json [--planner NAME] [--map FILE] [--hazard FILE ...] [-o OUT]``.
 
 ``--map`` takes a MovingAI ``.map`` or a ROS map YAML; ``--hazard`` adds arrival-time rasters
-(``caplan.cli._common`` reads them); ``--format`` picks the output (``caplan.exports``).
+(``caplan.cli._common`` reads them); ``--format`` picks the output (``caplan.io.exports``).
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from caplan.cli._common import (
     inline_hazards,
     read_scenario_file,
 )
-from caplan.core import PLANNERS
 from caplan.errors import ScenarioError
 
 NAME = "plan"
@@ -29,7 +28,9 @@ _FORMATS = ("json", "csv", "geojson", "ros-path")
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="scenario JSON file")
-    parser.add_argument("--planner", choices=PLANNERS, help="override scenario.planner.name")
+    parser.add_argument(
+        "--planner", metavar="NAME", help="override scenario.planner.name (see caplan plugins)"
+    )
     add_map_arguments(parser)
     add_hazard_arguments(parser)
     parser.add_argument(
@@ -71,7 +72,7 @@ def _start_time(text: str | None) -> datetime | None:
 
 def run(args: argparse.Namespace) -> int:
     from caplan.core import plan
-    from caplan.exports import Georef, export_result
+    from caplan.io.exports import Georef, export_result
     from caplan.scenario import load_scenario
 
     hazards = hazard_options(args)

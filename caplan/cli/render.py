@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import TextIO
 
 from caplan.cli._common import read_scenario_file
-from caplan.core import PLANNERS
 from caplan.errors import ScenarioError
 
 NAME = "render"
@@ -26,7 +25,9 @@ def register(parser: argparse.ArgumentParser) -> None:
         required=True,
         help="image to write; its suffix chooses the format: .png or .gif",
     )
-    parser.add_argument("--planner", choices=PLANNERS, help="override scenario.planner.name")
+    parser.add_argument(
+        "--planner", metavar="NAME", help="override scenario.planner.name (see caplan plugins)"
+    )
     parser.add_argument(
         "--compare",
         metavar="A,B,...",

@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from caplan.core import PLANNERS, prepare
+from caplan.core import prepare
 from caplan.engine import run
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.field import NEVER
 from caplan.limits import InputLimits
-from caplan.registry import Registry
+from caplan.registry import Registry, default_registry
 from caplan.result import Interval, Result
 from caplan.scenario import Cell, Scenario, load_scenario
 
@@ -101,16 +101,17 @@ class Scene:
         return goal
 
 
-def parse_planners(text: str) -> tuple[str, ...]:
+def parse_planners(text: str, registry: Registry | None = None) -> tuple[str, ...]:
     """``"adaptive,exact_time"`` -> ``("adaptive", "exact_time")``, checked, without repeats."""
+    known = (registry or default_registry()).names("caplan.planners")
     names: list[str] = []
     for part in text.split(","):
         name = part.strip()
         if not name:
             continue
-        if name not in PLANNERS:
+        if name not in known:
             raise ScenarioError(
-                f"unknown planner {name!r} in --compare; expected names from {', '.join(PLANNERS)}",
+                f"unknown planner {name!r} in --compare; expected names from {', '.join(known)}",
                 field="compare",
                 code="UNKNOWN_PLUGIN",
             )
@@ -138,7 +139,7 @@ def build_scene(
     world = None
     for i, planner in enumerate(planners):
         if deadline is not None and time.monotonic() > deadline:
-            raise PlanningTimeout("planning did not finish within the deadline")
+            raise PlanningTimeout()
         world = prepare(model, planner=planner, registry=registry, limits=limits)
         result = run(world, deadline=deadline)
         routes.append(Route(planner=result.planner, result=result))

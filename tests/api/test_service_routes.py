@@ -124,8 +124,8 @@ async def test_no_path_is_a_200_result(make_client: ClientFactory) -> None:
 
 
 async def test_format_csv_through_query_and_accept(make_client: ClientFactory) -> None:
-    pytest.importorskip("caplan.exports")
-    from caplan.exports import Georef, export_result
+    pytest.importorskip("caplan.io.exports")
+    from caplan.io.exports import Georef, export_result
 
     scenario = example("quickstart")
     model = caplan.load_scenario(scenario)

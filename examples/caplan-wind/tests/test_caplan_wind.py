@@ -9,9 +9,9 @@ import caplan
 import numpy as np
 import pytest
 from caplan.registry import discover
-from caplan.testing import check_neighborhood, check_step_policy, example_params
+from caplan.testing import check_neighborhood, check_planner, check_step_policy, example_params
 
-from caplan_wind import Cautious, Wind, wind_offsets
+from caplan_wind import Cautious, LookAhead, Wind, wind_offsets
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenario-wind.json"
 
@@ -24,6 +24,11 @@ def test_wind_keeps_the_neighbourhood_contract(params: dict[str, float]) -> None
 @pytest.mark.parametrize("params", example_params(Cautious))
 def test_cautious_keeps_the_step_policy_contract(params: dict[str, float]) -> None:
     check_step_policy(Cautious, params)
+
+
+@pytest.mark.parametrize("params", example_params(LookAhead))
+def test_lookahead_keeps_the_planner_contract(params: dict[str, int]) -> None:
+    check_planner(LookAhead, params)
 
 
 def test_cautious_is_the_paper_ts_scaled_down() -> None:

@@ -6,30 +6,33 @@ when ``T[q] <= limit``, where ``limit`` is
 * the horizon, fixed for the whole search (``flowing=False``): the paper's A* on the map predicted
   at ``t + Ts``. Obstacles only grow, so a cell free at the horizon is free at every earlier time
   and the robot may take any prefix of the path safely. For the 8-connected robot this static
-  search runs as Jump Point Search (``caplan.jps``), exact with and without corner cutting;
+  search runs as Jump Point Search (``caplan.search.jps``), exact with and without corner cutting;
 * the arrival time ``t0 + steps`` itself (``flowing=True``): the time-flowing search of the
   earliest-arrival planner.
 
 ``search_labels`` keeps labels (cell, arrival time, length) for the shortest path in time.
 
-The compiled loops (``caplan.astar``, ``caplan.jps``) work on the field padded with a blocked
-border and on per-thread buffers reused from search to search, so setting up a search costs a
-copy of the field and nothing per cell. They are resumable: they stop after ``budget``
-expansions and are called again by the Python loop, which checks the deadline between calls.
+The compiled loops (``caplan.search.astar``, ``caplan.search.jps``) work on the field padded with
+a blocked border (``caplan.search.padded``, built once per version of the field and shared) and on
+per-thread buffers reused from search to search, so setting up a search costs nothing per cell.
+They are resumable: they stop after ``budget`` expansions and are called again by the Python
+loop, which checks the deadline between calls.
 That is how planning stays cooperative without the compiled loop ever reading a clock.
 """
 
 from __future__ import annotations
 
 import threading
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from caplan.astar import (
+from caplan.errors import PlanningTimeout
+from caplan.field import UNIT_MOORE
+from caplan.search.astar import (
     H_ARRAY,
     H_CHEBYSHEV,
     H_EUCLIDEAN,
@@ -40,20 +43,11 @@ from caplan.astar import (
     label_search,
     trace_path,
 )
-from caplan.errors import PlanningTimeout
-from caplan.jps import direct_corner, jps_cells
-from caplan.plugin import HeuristicPlugin
+from caplan.search.jps import direct_corner, jps_cells
+from caplan.search.moves import Moves
+from caplan.search.padded import PaddedGrid, padded_grid
 
-__all__ = [
-    "KernelHeuristic",
-    "Moves",
-    "PaddedGrid",
-    "SearchOutcome",
-    "kernel_heuristic",
-    "padded_grid",
-    "search_cells",
-    "search_labels",
-]
+__all__ = ["KERNEL_NORMS", "KernelHeuristic", "SearchOutcome", "search_cells", "search_labels"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -66,42 +60,27 @@ _SQRT2 = float(np.sqrt(2.0))
 
 
 @dataclass(frozen=True)
-class Moves:
-    """The robot's moves as arrays the search kernels take."""
-
-    dx: IntArray
-    dy: IntArray
-    length: FloatArray  # Euclidean length of each move
-    check_corners: npt.NDArray[np.bool_]  # unit diagonal with corner cutting off
-
-    @property
-    def offsets(self) -> IntArray:
-        return np.stack([self.dx, self.dy], axis=1)
-
-
-@dataclass(frozen=True)
 class KernelHeuristic:
-    """A built-in norm the kernels compute themselves: no (cells,) array per goal."""
+    """A norm the kernels compute themselves (no (cells,) array per goal), times ``scale``."""
 
-    kind: int  # one of caplan.astar.H_*
+    kind: int  # one of caplan.search.astar.H_*
     scale: float = 1.0
 
+    @classmethod
+    def named(cls, norm: str, scale: float = 1.0) -> KernelHeuristic | None:
+        """The kernel form of the norm called ``norm`` (see ``KERNEL_NORMS``), or None."""
+        kind = KERNEL_NORMS.get(norm)
+        return None if kind is None else cls(kind, float(scale))
 
-_BUILTIN_KINDS = {
+
+KERNEL_NORMS: dict[str, int] = {
     "octile": H_OCTILE,
     "euclidean": H_EUCLIDEAN,
     "chebyshev": H_CHEBYSHEV,
     "manhattan": H_MANHATTAN,
     "zero": H_ZERO,
 }
-
-
-def kernel_heuristic(plugin: HeuristicPlugin, scale: float = 1.0) -> KernelHeuristic | None:
-    """The in-kernel form of a built-in heuristic plugin, or None (use its array)."""
-    cls = type(plugin)
-    if cls.__module__ != "caplan.plugins.heuristics" or cls.name not in _BUILTIN_KINDS:
-        return None
-    return KernelHeuristic(_BUILTIN_KINDS[cls.name], float(scale))
+"""The norms the kernels compute themselves, by the name a heuristic's ``kernel_form`` gives."""
 
 
 @dataclass(frozen=True)
@@ -182,50 +161,10 @@ def _workspace() -> _Workspace:
     return ws
 
 
-@dataclass(frozen=True)
-class PaddedGrid:
-    """The field padded with a border of T = 0, and the moves as flat offsets into it.
-
-    Build it once with ``padded_grid`` to run many searches on one field without copying it
-    each time (treat the arrays as read only).
-    """
-
-    occ: IntArray
-    pad: int
-    pwidth: int
-    width: int
-    steps: IntArray
-    side_a: IntArray
-    side_b: IntArray
-    moves: Moves
-
-    def flat(self, cell: tuple[int, int]) -> int:
-        return (cell[1] + self.pad) * self.pwidth + cell[0] + self.pad
-
-    def xy(self, cells: list[int]) -> IntArray:
-        flat = np.asarray(cells[::-1], dtype=np.int64)
-        return np.stack([flat % self.pwidth - self.pad, flat // self.pwidth - self.pad], axis=1)
-
-
-def padded_grid(occupancy: IntArray, moves: Moves) -> PaddedGrid:
-    """``occupancy`` (H, W) padded for ``moves``; pass it to the searches instead of the field."""
-    height, width = occupancy.shape
-    pad = max(1, int(np.max(np.abs(moves.offsets))) if len(moves.dx) else 1)
-    pwidth = width + 2 * pad
-    occ = np.zeros((height + 2 * pad, pwidth), dtype=np.int64)
-    occ[pad : pad + height, pad : pad + width] = occupancy
-    dx = np.asarray(moves.dx, dtype=np.int64)
-    dy = np.asarray(moves.dy, dtype=np.int64)
-    return PaddedGrid(occ.reshape(-1), pad, pwidth, width, dy * pwidth + dx, dx, dy * pwidth, moves)
-
-
 def _heuristic(h: FloatArray | KernelHeuristic) -> tuple[int, float, FloatArray]:
     if isinstance(h, KernelHeuristic):
         return h.kind, h.scale, _NO_ARRAY
     return H_ARRAY, 1.0, np.ascontiguousarray(h, dtype=np.float64).reshape(-1)
-
-
-_UNIT_MOORE = {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy}
 
 
 _RULES: dict[int, tuple[Moves, bool | None]] = {}
@@ -244,8 +183,9 @@ def _jps_corner_rule(moves: Moves) -> bool | None:
 
 
 def _corner_rule(moves: Moves) -> bool | None:
-    if len(moves.dx) != 8 or set(zip(moves.dx.tolist(), moves.dy.tolist(), strict=True)) != (
-        _UNIT_MOORE
+    if (
+        len(moves.dx) != 8
+        or set(zip(moves.dx.tolist(), moves.dy.tolist(), strict=True)) != UNIT_MOORE
     ):
         return None
     diagonal = (moves.dx != 0) & (moves.dy != 0)
@@ -260,20 +200,21 @@ def _corner_rule(moves: Moves) -> bool | None:
     return None
 
 
-def _check_deadline(deadline: float | None) -> None:
-    if deadline is not None and time.monotonic() > deadline:
-        raise PlanningTimeout("planning did not finish within the deadline")
-
-
-def _prepared(occupancy: IntArray | PaddedGrid, moves: Moves) -> PaddedGrid:
+def _padded(occupancy: IntArray | PaddedGrid, moves: Moves) -> PaddedGrid:
     if isinstance(occupancy, PaddedGrid):
-        if occupancy.moves is not moves and not (
-            np.array_equal(occupancy.side_a, moves.dx)
-            and np.array_equal(occupancy.side_b, moves.dy * occupancy.pwidth)
-        ):
+        if not occupancy.fits(moves):
             raise ValueError("this PaddedGrid was built for other moves")
         return occupancy
     return padded_grid(occupancy, moves)
+
+
+def _drive(run_once: Callable[[], int], deadline: float | None) -> int:
+    """Call a resumable kernel until it stops pausing, checking the deadline between calls."""
+    while True:
+        status = run_once()
+        if status != _PAUSED:
+            return status
+        PlanningTimeout.check(deadline)
 
 
 @dataclass(frozen=True)
@@ -326,10 +267,11 @@ def _run_cells(
             return _Found(path, length, 0, False)
     meta = np.array([1, 0, -1, 0], dtype=np.int64)
     n_moves = 8 if corner_rule is not None else len(moves.dx)
-    while True:
+
+    def run_once() -> int:
         ws.heap(int(meta[0]) + budget * n_moves + 1)
         if corner_rule is not None:
-            status = jps_cells(
+            return jps_cells(
                 grid.occ,
                 grid.pwidth,
                 grid.pad,
@@ -353,44 +295,42 @@ def _run_cells(
                 meta,
                 budget,
             )
-        else:
-            status = astar_cells(
-                grid.occ,
-                grid.pwidth,
-                grid.pad,
-                grid.width,
-                grid.steps,
-                moves.dx,
-                moves.dy,
-                moves.length,
-                grid.side_a,
-                grid.side_b,
-                moves.check_corners,
-                hkind,
-                hscale,
-                harr,
-                goal[0],
-                goal[1],
-                flowing,
-                horizon,
-                t0,
-                max_time,
-                goal_idx,
-                gen,
-                ws.seen,
-                ws.done,
-                ws.g,
-                ws.steps,
-                ws.parent,
-                ws.k1,
-                ws.k2,
-                ws.items,
-                meta,
-                budget,
-            )
-        if status != _PAUSED:
-            break
-        _check_deadline(deadline)
+        return astar_cells(
+            grid.occ,
+            grid.pwidth,
+            grid.pad,
+            grid.width,
+            grid.steps,
+            moves.dx,
+            moves.dy,
+            moves.length,
+            grid.side_a,
+            grid.side_b,
+            moves.check_corners,
+            hkind,
+            hscale,
+            harr,
+            goal[0],
+            goal[1],
+            flowing,
+            horizon,
+            t0,
+            max_time,
+            goal_idx,
+            gen,
+            ws.seen,
+            ws.done,
+            ws.g,
+            ws.steps,
+            ws.parent,
+            ws.k1,
+            ws.k2,
+            ws.items,
+            meta,
+            budget,
+        )
+
+    status = _drive(run_once, deadline)
     expanded, time_cut = int(meta[1]), bool(meta[3])
     if status != _FOUND:
         return _Found(None, float("inf"), expanded, time_cut)
@@ -430,7 +370,7 @@ def search_cells(
     "auto" takes JPS for a frozen search with the 8-connected robot, A* otherwise; "jps" where
     JPS does not fit raises ``ValueError``.
     """
-    grid = _prepared(occupancy, moves)
+    grid = _padded(occupancy, moves)
     hkind, hscale, harr = _heuristic(h)
     corner_rule = None if flowing or method == "astar" else _jps_corner_rule(moves)
     if method == "jps" and corner_rule is None:
@@ -475,7 +415,7 @@ def search_labels(
     the model but never needed: a cell free at t is free at every earlier time, so arriving
     earlier at the same length is never worse.
     """
-    grid = _prepared(occupancy, moves)
+    grid = _padded(occupancy, moves)
     width = grid.width
     hkind, hscale, harr = _heuristic(h)
     ws = _workspace()
@@ -488,10 +428,11 @@ def search_labels(
     ws.k1[0], ws.k2[0], ws.items[0] = 0.0, float(t0), 0
     meta = np.array([1, 0, -1, 0, 1], dtype=np.int64)
     n_moves = len(moves.dx)
-    while True:
+
+    def run_once() -> int:
         ws.heap(int(meta[0]) + budget * n_moves + 1)
         ws.labels(int(meta[4]) + budget * n_moves + 1)
-        status = label_search(
+        return label_search(
             grid.occ,
             grid.pwidth,
             grid.pad,
@@ -523,9 +464,8 @@ def search_labels(
             meta,
             budget,
         )
-        if status != _PAUSED:
-            break
-        _check_deadline(deadline)
+
+    status = _drive(run_once, deadline)
     expanded, time_cut = int(meta[1]), bool(meta[3])
     if status != _FOUND:
         return SearchOutcome(None, expanded, time_cut)

@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan._jit import njit
-from caplan.astar import heap_pop, heap_push, heuristic_at
+from caplan.search.astar import heap_pop, heap_push, heuristic_at
 
 __all__ = ["direct_corner", "jps_cells"]
 

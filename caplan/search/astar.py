@@ -1,6 +1,6 @@
 """Compiled A* loops over a padded flat grid: cells, (cell, time) labels, and their heap.
 
-Conventions shared by every kernel here and in ``caplan.jps``:
+Conventions shared by every kernel here and in ``caplan.search.jps``:
 
 * ``occ`` is the occupancy time T, padded with a border of ``T = 0`` as wide as the longest
   move, so a neighbour index never leaves the array and the border is never free;
