@@ -120,6 +120,24 @@ def heap_pop(k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray) ->
 
 
 @njit
+def settle_next(
+    k1: FloatArray, k2: FloatArray, items: IntArray, meta: IntArray, done: I32Array, gen: int
+) -> int:
+    """Pop the best cell not settled yet, mark it settled and count it; -1 once the heap is empty.
+
+    The opening move of every cell search here (A* and JPS): a cell may sit in the heap several
+    times, and only its first pop counts.
+    """
+    while meta[0] > 0:
+        c: int = heap_pop(k1, k2, items, meta)
+        if done[c] != gen:
+            done[c] = gen
+            meta[1] += 1
+            return c
+    return -1
+
+
+@njit
 def astar_cells(
     occ: IntArray,
     pwidth: int,
@@ -161,16 +179,10 @@ def astar_cells(
     two cells a unit diagonal passes (checked where ``check``).
     """
     n_moves = steps_k.shape[0]
-    done_now = 0
-    while meta[0] > 0:
-        if done_now >= budget:
-            return 0
-        c = heap_pop(k1, k2, items, meta)
-        if done[c] == gen:
-            continue
-        done[c] = gen
-        meta[1] += 1
-        done_now += 1
+    for _ in range(budget):
+        c = settle_next(k1, k2, items, meta, done, gen)
+        if c < 0:
+            return 2
         if c == goal:
             meta[2] = c
             return 1
@@ -205,7 +217,7 @@ def astar_cells(
                 parent[q] = c
                 h = heuristic_at(hkind, hscale, harr, width, cx + dx[k], cy + dy[k], gx, gy)
                 heap_push(k1, k2, items, meta, ng + h, h, q)
-    return 2
+    return 0 if meta[0] > 0 else 2  # the budget is spent: paused, or nothing left
 
 
 @njit

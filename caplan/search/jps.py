@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan._jit import njit
-from caplan.search.astar import heap_pop, heap_push, heuristic_at
+from caplan.search.astar import heap_push, heuristic_at, settle_next
 
 __all__ = ["direct_corner", "jps_cells"]
 
@@ -175,16 +175,10 @@ def jps_cells(
 
     ``parent`` links jump points; the start has parent -1.
     """
-    done_now = 0
-    while meta[0] > 0:
-        if done_now >= budget:
-            return 0
-        c = heap_pop(k1, k2, items, meta)
-        if done[c] == gen:
-            continue
-        done[c] = gen
-        meta[1] += 1
-        done_now += 1
+    for _ in range(budget):
+        c = settle_next(k1, k2, items, meta, done, gen)
+        if c < 0:
+            return 2
         if c == goal:
             meta[2] = c
             return 1
@@ -476,7 +470,7 @@ def jps_cells(
                     items,
                     meta,
                 )
-    return 2
+    return 0 if meta[0] > 0 else 2  # the budget is spent: paused, or nothing left
 
 
 @njit
