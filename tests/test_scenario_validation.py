@@ -30,7 +30,8 @@ def refuse(
     code: str = "INVALID_SCENARIO",
     kind: type[CaplanError] = ScenarioError,
 ) -> CaplanError:
-    """plan, prepare and predict all refuse ``sc`` with the same error."""
+    """plan, prepare and predict all refuse ``sc`` with the same error - except that predict,
+    which compiles the fields alone, takes a scenario whose robot or planner is wrong."""
     with pytest.raises(kind) as caught:
         caplan.plan(sc)
     err = caught.value
@@ -40,9 +41,14 @@ def refuse(
         assert text in err.message, (text, err.message)
     body = err.to_dict()
     assert body["field"] == field and body["code"] == code and body["message"] == err.message
-    for again in (lambda: caplan.prepare(sc), lambda: caplan.predict(sc, 0)):
+    with pytest.raises(kind) as caught_again:
+        caplan.prepare(sc)
+    assert (caught_again.value.code, caught_again.value.field) == (code, field)
+    if field.startswith(("robot.", "planner")):
+        assert caplan.predict(sc, 0).shape == caplan.prepare(base()).walls.shape
+    else:
         with pytest.raises(kind) as caught_again:
-            again()
+            caplan.predict(sc, 0)
         assert (caught_again.value.code, caught_again.value.field) == (code, field)
     return err
 
@@ -224,10 +230,11 @@ def test_unknown_planner_name() -> None:
     refuse(
         base(planner={"name": "dijkstra"}),
         field="planner.name",
-        says=["'dijkstra'"],
+        says=["'dijkstra'", "known:", "exact_time"],
         code="UNKNOWN_PLUGIN",
+        kind=UnknownPluginError,
     )
-    with pytest.raises(ScenarioError) as caught:
+    with pytest.raises(UnknownPluginError) as caught:
         caplan.plan(base(), planner="dijkstra")
     assert caught.value.field == "planner.name" and "'dijkstra'" in caught.value.message
 
