@@ -15,10 +15,10 @@ same bytes. The files:
 - ``room.json`` - a robot in the west room that must leave through the door; the map comes in
   through ``grid.ros``.
 - ``turtlebot3.json`` - a robot crossing the TurtleBot3 world, to run with
-  ``--map ../shared/data/ros/turtlebot3_world/map.yaml`` (the grid in the file is a stand-in).
+  ``--map data/ros/turtlebot3_world/map.yaml`` (the grid in the file is a stand-in).
 - ``flatland-crossing.json`` - a robot crossing the 100 x 100 FARSITE flatland grid (30 m
   cells) west to east, south of the ignition, to run with the fire raster in
-  ``../shared/data/farsite/`` (see the README).
+  ``data/farsite/`` (see the README).
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def main() -> None:
     flatland = {
         "name": "crossing the FARSITE flatland grid ahead of the fire",
         "description": "100 x 100 cells of 30 m (the FARSITE flatland example); run with "
-        "--hazard ../shared/data/farsite/flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
+        "--hazard data/farsite/flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
         " --hazard-unit min --per-step 1",
         "grid": {"width": 100, "height": 100, "resolution": 30.0, "origin": [20000.0, 20000.0]},
         "start": [2, 60],
@@ -119,7 +119,7 @@ def main() -> None:
     }
     turtlebot = {
         "name": "across the TurtleBot3 world",
-        "description": "run with --map ../shared/data/ros/turtlebot3_world/map.yaml (384 x 384 "
+        "description": "run with --map data/ros/turtlebot3_world/map.yaml (384 x 384 "
         "at 0.05 m); the grid below only stands in until --map replaces it",
         "grid": {"width": 384, "height": 384},
         "start": [150, 190],

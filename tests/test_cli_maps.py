@@ -11,17 +11,15 @@ from typing import Any
 
 import numpy as np
 import pytest
+from datafiles import FARSITE, MOVINGAI, REPO, TURTLEBOT
 
 from caplan.cli import main
 from caplan.cli._common import hazard_options, inline_hazards, read_scenario_file
 from caplan.errors import ScenarioError
 from caplan.esri import Raster, read_esri_ascii, write_esri_ascii
 
-REPO = Path(__file__).resolve().parent.parent
-SHARED = REPO.parent / "shared" / "data"
-TURTLEBOT = SHARED / "ros" / "turtlebot3_world" / "map.yaml"
-FIRE_FROM_NORTH = SHARED / "farsite" / "flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
-FIRE_FROM_SOUTH = SHARED / "farsite" / "flatland_centerIgnit_3mph180deg7hr_atmRAWS_ArrivalTime.asc"
+FIRE_FROM_NORTH = FARSITE / "flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
+FIRE_FROM_SOUTH = FARSITE / "flatland_centerIgnit_3mph180deg7hr_atmRAWS_ArrivalTime.asc"
 MAPS = REPO / "examples" / "maps"
 
 
@@ -36,13 +34,6 @@ def _json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, Any]:
     assert code == 0, err
     data: dict[str, Any] = json.loads(out)
     return data
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _shared_data() -> None:
-    for path in (TURTLEBOT, FIRE_FROM_NORTH, FIRE_FROM_SOUTH):
-        if not path.is_file():
-            pytest.fail(f"{path} is missing; shared/ must sit beside the repository")
 
 
 def test_turtlebot_map_plan_and_csv_in_metres(
@@ -260,7 +251,7 @@ def test_movingai_map_still_works(capsys: pytest.CaptureFixture[str], tmp_path: 
         json.dumps({"grid": {"width": 1, "height": 1}, "start": [1, 1], "goal": [14, 14]}),
         encoding="utf-8",
     )
-    movingai = SHARED / "movingai" / "empty-16-16.map"
+    movingai = MOVINGAI / "empty-16-16.map"
     result = _json(capsys, str(scenario), "--map", str(movingai))
     assert result["status"] == "reached"
 

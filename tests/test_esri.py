@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from datafiles import FARSITE
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,8 +16,6 @@ from caplan.errors import ScenarioError
 from caplan.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
 from caplan.field import NEVER
 
-REPO = Path(__file__).resolve().parent.parent
-FARSITE = REPO.parent / "shared" / "data" / "farsite"
 WIND_FROM_NORTH = "flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
 WIND_FROM_SOUTH = "flatland_centerIgnit_3mph180deg7hr_atmRAWS_ArrivalTime.asc"
 PANTHER = "Panther_1177973_ArrivalTime.asc"
@@ -24,8 +23,6 @@ PANTHER = "Panther_1177973_ArrivalTime.asc"
 
 @pytest.fixture(scope="module")
 def farsite() -> Path:
-    if not FARSITE.is_dir():
-        pytest.fail(f"FARSITE grids are missing at {FARSITE}; shared/ must sit beside the repo")
     return FARSITE
 
 

@@ -1,6 +1,6 @@
 """MovingAI benchmark rows reproduce their published optimal length (no obstacles, no corners cut).
 
-The data sits in ``../shared/data/movingai`` beside the repository (see SOURCES.md there): twelve
+The data sits in ``data/movingai`` in the repository (see SOURCES.md there): twelve
 maps with their scenario files. From every map the same rows are taken each run - a few rows
 from each of several buckets spread over the map's range of path lengths - and planned through
 caplan's public ``plan`` on the map as a MovingAI grid, as ``caplan plan --map`` reads it.
@@ -31,8 +31,6 @@ MAPS = [
     "AR0011SR",
     "orz900d",
 ]
-# Not imported from conftest: tests/api/conftest.py shadows that module name on sys.path.
-SHARED_DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 ROWS_PER_MAP = 18
 REL_TOL = 1e-6
 
@@ -100,6 +98,6 @@ def test_exact_length_and_reference_astar_agree(name: str, movingai_dir: Path) -
         assert ref is not None and math.isclose(ref, row.optimal_length, rel_tol=REL_TOL), row
 
 
-def test_data_is_found_beside_the_repository(repo_root: Path, movingai_dir: Path) -> None:
-    assert movingai_dir == repo_root.parent / "shared" / "data" / "movingai"
+def test_data_is_the_repository_own(repo_root: Path, movingai_dir: Path) -> None:
+    assert movingai_dir == repo_root / "data" / "movingai"
     assert (movingai_dir / "SOURCES.md").is_file()

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from datafiles import REPO, TURTLEBOT
 from PIL import Image
 
 from caplan import plan
@@ -22,15 +23,11 @@ from caplan.rosmap import (
     write_ros_map,
 )
 
-REPO = Path(__file__).resolve().parent.parent
-TURTLEBOT = REPO.parent / "shared" / "data" / "ros" / "turtlebot3_world" / "map.yaml"
 SAMPLE = REPO / "examples" / "maps" / "sample_room.yaml"
 
 
 @pytest.fixture(scope="module")
 def turtlebot_yaml() -> Path:
-    if not TURTLEBOT.is_file():
-        pytest.fail(f"the TurtleBot3 map is missing at {TURTLEBOT}; shared/ sits beside the repo")
     return TURTLEBOT
 
 

@@ -21,6 +21,7 @@ from typing import Any
 
 import httpx
 import pytest
+from datafiles import MOVINGAI
 
 from benchmarks.load import Server
 
@@ -106,7 +107,7 @@ def with_(**changes: Any) -> dict[str, Any]:
 
 # -- no files, no code -------------------------------------------------------------------------
 
-MAP = str(REPO.parent / "shared" / "data" / "movingai")
+MAP = str(MOVINGAI)
 FILE_FIELDS = [
     ("grid-movingai", with_(grid={"movingai": f"{MAP}/arena.map"}), "grid.movingai"),
     ("grid-ros-yaml", with_(grid={"map": "/etc/ros/map.yaml"}), "grid.map"),
