@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build the caplan image with podman, run it on a loopback port, check /healthz and one plan.
 #
-# Idempotent and self-contained (what /work/shared/CONTAINERS.md describes, done here):
+# Idempotent and self-contained (everything this host needs for rootful podman, done here):
 #   1. installs podman, runc and debootstrap when missing (apt-get; needs root);
 #   2. writes a containers.conf (runc, cgroupfs, ulimits this host allows) and uses it;
 #   3. builds a local stand-in for python:3.11-slim (Debian bookworm + python3, the host's CA
