@@ -25,9 +25,9 @@ from .settings import Settings, get_settings
 
 __all__ = ["create_app"]
 
-log = logging.getLogger("caplan.api")
+_log = logging.getLogger("caplan.api")
 
-DESCRIPTION = """\
+_DESCRIPTION = """\
 Safe, short robot paths on grids where obstacles spread over time (SPEC section 8).
 
 Errors always have the body `{"error": {"code", "message", "field"}}`: 422 for an invalid
@@ -47,7 +47,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         warm_s = 0.0
         if settings.warm_up:
             warm_s = await anyio.to_thread.run_sync(warm_up, registry)
-            log.info("kernels warm in %.2f s", warm_s)
+            _log.info("kernels warm in %.2f s", warm_s)
         pool = PlanningPool(settings.plan_concurrency, settings.plan_timeout_s)
         app.state.service = Service(settings, registry, pool, warm_s)
         try:
@@ -58,7 +58,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(
         title="caplan",
         version=__version__,
-        description=DESCRIPTION,
+        description=_DESCRIPTION,
         lifespan=lifespan,
         docs_url="/docs",
         openapi_url="/openapi.json",
@@ -75,5 +75,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
     for router in ROUTERS:
         app.include_router(router)
-    install_openapi(app, DESCRIPTION)
+    install_openapi(app, _DESCRIPTION)
     return app

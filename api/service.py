@@ -26,7 +26,7 @@ T = TypeVar("T")
 
 # How long after its deadline the service stops waiting for a job that is still queued or
 # running; the search itself stops at the deadline, so this is only a safety margin.
-GRACE_S = 0.25
+_GRACE_S = 0.25
 
 
 class PlanningPool:
@@ -70,7 +70,7 @@ class PlanningPool:
             ) from None
         try:
             future = asyncio.get_running_loop().run_in_executor(self._executor, guarded)
-            wait = max(0.0, deadline - time.monotonic()) + GRACE_S
+            wait = max(0.0, deadline - time.monotonic()) + _GRACE_S
             try:
                 return await asyncio.wait_for(asyncio.shield(future), wait)
             except TimeoutError:

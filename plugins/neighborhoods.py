@@ -9,7 +9,15 @@ from scipy import ndimage
 
 from caplan.plugin import NeighborhoodPlugin
 
-__all__ = ["MAX_OFFSET", "MAX_RANGE", "Custom", "Moore", "VonNeumann"]
+__all__ = [
+    "MAX_OFFSET",
+    "MAX_RANGE",
+    "Custom",
+    "CustomParams",
+    "Moore",
+    "RangeParams",
+    "VonNeumann",
+]
 
 MAX_RANGE = 32
 MAX_OFFSET = 64

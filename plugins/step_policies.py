@@ -20,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from caplan.plugin import ObstacleView, StepContext, StepDecision, StepPolicyPlugin
 
-__all__ = ["Fixed", "Paper", "compress_path", "segments_cross"]
+__all__ = ["Fixed", "FixedParams", "Paper", "compress_path", "segments_cross"]
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -13,7 +13,7 @@ from caplan import __version__
 from ..deps import ServiceDep
 from ..models import Health
 
-__all__ = ["router"]
+__all__ = ["healthz", "router"]
 
 router = APIRouter(tags=["health"])
 

@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from ..deps import ServiceDep
 from ..models import PluginRow
 
-__all__ = ["router"]
+__all__ = ["list_plugins", "router"]
 
 router = APIRouter(prefix="/v1", tags=["plugins"])
 

@@ -13,7 +13,7 @@ from ..jobs import predict_job
 from ..models import PredictAnswer
 from ..openapi import json_body
 
-__all__ = ["router"]
+__all__ = ["predict_route", "router"]
 
 router = APIRouter(prefix="/v1", tags=["planning"])
 

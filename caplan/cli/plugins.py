@@ -11,6 +11,8 @@ from typing import Any, Literal, cast
 from caplan.plugin import HeuristicPlugin, NeighborhoodPlugin, StepPolicyPlugin
 from caplan.registry import LoadedPlugin, default_registry, short_group
 
+__all__ = ["HELP", "HEURISTIC_CASES", "NAME", "register", "run"]
+
 NAME = "plugins"
 HELP = "list every installed plugin with its parameters and source (broken ones with their error)"
 

@@ -8,12 +8,12 @@ from caplan.cli._common import (
     add_hazard_arguments,
     add_map_arguments,
     emit_json,
-    hazard_options,
-    inline_hazards,
-    read_scenario_file,
+    read_scenario_args,
 )
 from caplan.core import predict
 from caplan.grid import walls_rows
+
+__all__ = ["HELP", "NAME", "register", "run"]
 
 NAME = "predict"
 HELP = "print the occupancy map at time T ('@' occupied, '.' free)"
@@ -28,11 +28,7 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    hazards = hazard_options(args)
-    scenario = read_scenario_file(
-        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
-    )
-    scenario = inline_hazards(scenario, hazards)
+    scenario, _ = read_scenario_args(args)
     occupied = predict(scenario, args.at)
     emit_json({"time": args.at, "occupied": walls_rows(occupied)}, args.output)
     return 0

@@ -12,6 +12,8 @@ from caplan.cli._common import read_scenario_file
 from caplan.core import PLANNERS
 from caplan.errors import ScenarioError
 
+__all__ = ["FORMATS", "HELP", "NAME", "ProgressBar", "register", "run"]
+
 NAME = "render"
 HELP = "draw a run as a PNG figure or a GIF animation (needs caplan[viz])"
 

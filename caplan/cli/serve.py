@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+__all__ = ["APP_FACTORY", "HELP", "NAME", "register", "run"]
+
 NAME = "serve"
 HELP = "run the HTTP planning service (POST /v1/plan, /v1/plan/stream, /v1/predict, ...)"
 

@@ -32,15 +32,15 @@ from caplan.render.style import (
 
 __all__ = ["Palette", "draw_frame", "draw_gif", "frame_layout"]
 
-DEFAULT_FRAMES = 200
-GIF_WIDTH = 640  # a 100-cell grid at 6 px a cell, a 200-cell one at 3
-STEP_MS = 80
-HOLD_MS = 1500  # the last frame stays up so the result can be read
-SURPRISE_MS = 700  # a frame where a surprise appears stays up a little
+_DEFAULT_FRAMES = 200
+_GIF_WIDTH = 640  # a 100-cell grid at 6 px a cell, a 200-cell one at 3
+_STEP_MS = 80
+_HOLD_MS = 1500  # the last frame stays up so the result can be read
+_SURPRISE_MS = 700  # a frame where a surprise appears stays up a little
 
-HEADER = 42
-FOOTER = 46
-MARGIN = 8
+_HEADER = 42
+_FOOTER = 46
+_MARGIN = 8
 
 # Fixed palette slots; the occupancy-time bands follow them.
 _FREE, _WALL, _INK, _GOAL = 0, 1, 2, 3
@@ -84,15 +84,15 @@ def _palette(scene: Scene) -> Palette:
 
 
 def frame_layout(
-    scene: Scene, width_px: int = GIF_WIDTH
+    scene: Scene, width_px: int = _GIF_WIDTH
 ) -> tuple[CellGeometry, int, tuple[int, int]]:
     """Where cells go in a frame: the geometry of cell centres, the cell size, the frame size."""
-    cell = int(max(1, min(24, (width_px - 2 * MARGIN) // scene.width)))
+    cell = int(max(1, min(24, (width_px - 2 * _MARGIN) // scene.width)))
     grid_w, grid_h = cell * scene.width, cell * scene.height
-    width = max(grid_w + 2 * MARGIN, 360)
+    width = max(grid_w + 2 * _MARGIN, 360)
     left = (width - grid_w) // 2
-    geometry = CellGeometry(x0=left + cell // 2, sx=cell, y0=HEADER + cell // 2, sy=cell)
-    return geometry, cell, (width, HEADER + grid_h + FOOTER)
+    geometry = CellGeometry(x0=left + cell // 2, sx=cell, y0=_HEADER + cell // 2, sy=cell)
+    return geometry, cell, (width, _HEADER + grid_h + _FOOTER)
 
 
 def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
@@ -142,7 +142,7 @@ class _Painter:
         width, height = self.size
         canvas = np.full((height, width), _FREE, dtype=np.uint8)
         grid = self.grid(t)
-        canvas[HEADER : HEADER + grid.shape[0], self.left : self.left + grid.shape[1]] = grid
+        canvas[_HEADER : _HEADER + grid.shape[0], self.left : self.left + grid.shape[1]] = grid
         image = Image.fromarray(canvas, mode="P")
         image.putpalette(self.palette.flat())
         draw = ImageDraw.Draw(image)
@@ -203,13 +203,13 @@ class _Painter:
                 draw.text(at, text, fill=_INK, font=self.small, anchor="ls")
         # A frame round the grid, so its edge shows where nothing is drawn.
         w, h = self.cell * scene.width, self.cell * scene.height
-        draw.rectangle([self.left - 1, HEADER - 1, self.left + w, HEADER + h], outline=_INK)
+        draw.rectangle([self.left - 1, _HEADER - 1, self.left + w, _HEADER + h], outline=_INK)
 
     def _text(self, draw: ImageDraw.ImageDraw, t: int) -> None:
         scene = self.scene
         width, height = self.size
         planners = " vs ".join(r.planner for r in scene.routes)
-        draw.text((MARGIN, 6), f"{scene.name} | {planners}", fill=_INK, font=self.font)
+        draw.text((_MARGIN, 6), f"{scene.name} | {planners}", fill=_INK, font=self.font)
         news = [
             f"{o.id} appears (surprise)"
             for o in scene.obstacles
@@ -218,19 +218,19 @@ class _Painter:
         if t >= scene.end_time and len(scene.routes) == 1:
             news = [summary(scene.routes[0])]
         status = f"t = {t}" + (f"   {'; '.join(news)}" if news else "")
-        draw.text((MARGIN, 23), status, fill=_INK, font=self.font)
+        draw.text((_MARGIN, 23), status, fill=_INK, font=self.font)
         # Footer: the occupancy-time scale, and which colour is which robot.
-        top = height - FOOTER + 8
+        top = height - _FOOTER + 8
         bands = len(self.palette.colours) - self.palette.band0
         bar_w = min(200, width // 3)
         for k in range(bar_w):
             band = self.palette.band0 + (k * bands) // bar_w
-            draw.line([(MARGIN + k, top), (MARGIN + k, top + 10)], fill=band)
-        draw.text((MARGIN, top + 13), "0", fill=_INK, font=self.small)
+            draw.line([(_MARGIN + k, top), (_MARGIN + k, top + 10)], fill=band)
+        draw.text((_MARGIN, top + 13), "0", fill=_INK, font=self.small)
         end_label = f"t={scene.end_time}"
-        draw.text((MARGIN + bar_w, top + 13), end_label, fill=_INK, font=self.small, anchor="ra")
-        draw.text((MARGIN + bar_w + 8, top - 1), "occupied since", fill=_INK, font=self.small)
-        x = MARGIN + bar_w + 8
+        draw.text((_MARGIN + bar_w, top + 13), end_label, fill=_INK, font=self.small, anchor="ra")
+        draw.text((_MARGIN + bar_w + 8, top - 1), "occupied since", fill=_INK, font=self.small)
+        x = _MARGIN + bar_w + 8
         for i, route in enumerate(scene.routes):
             y = top + 20
             draw.line([(x, y), (x + 18, y)], fill=self.palette.route(i), width=4)
@@ -241,7 +241,7 @@ class _Painter:
 
 
 def draw_frame(
-    scene: Scene, t: int, *, width_px: int = GIF_WIDTH
+    scene: Scene, t: int, *, width_px: int = _GIF_WIDTH
 ) -> tuple[Image.Image, CellGeometry]:
     """One frame of the animation (a palette image) and where its cells are."""
     painter = _Painter(scene, width_px)
@@ -251,8 +251,8 @@ def draw_frame(
 def draw_gif(
     scene: Scene,
     *,
-    max_frames: int = DEFAULT_FRAMES,
-    width_px: int = GIF_WIDTH,
+    max_frames: int = _DEFAULT_FRAMES,
+    width_px: int = _GIF_WIDTH,
     progress: Progress | None = None,
 ) -> RenderedImage:
     """Animate ``scene`` from t = 0 to its end; long runs are subsampled to ``max_frames``."""
@@ -264,7 +264,7 @@ def draw_gif(
     for n, t in enumerate(times):
         frames.append(painter.frame(t))
         held = any(o.surprise and o.appears_at == t for o in scene.obstacles)
-        durations.append(HOLD_MS if n == len(times) - 1 else SURPRISE_MS if held else STEP_MS)
+        durations.append(_HOLD_MS if n == len(times) - 1 else _SURPRISE_MS if held else _STEP_MS)
         if progress is not None:
             progress(n + 1, len(times))
     buf = io.BytesIO()

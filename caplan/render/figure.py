@@ -41,7 +41,7 @@ from caplan.render.style import (
 
 __all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary", "time_ticks"]
 
-DPI = 100
+_DPI = 100
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def summary(route: Route) -> str:
 
 
 def _figure_size(scene: Scene, legend_rows: int, width_px: int) -> tuple[float, float]:
-    width_in = width_px / DPI
+    width_in = width_px / _DPI
     grid_w = width_in - 1.75  # colour bar and axis labels
     grid_h = min(grid_w * scene.height / scene.width, 1.4 * width_in)
     return width_in, grid_h + 1.45 + 0.24 * legend_rows
@@ -199,7 +199,7 @@ def draw_figure(
     ncols = 2 if compare else 3
     legend_rows = -(-len(handles) // ncols)
 
-    fig = Figure(figsize=_figure_size(scene, legend_rows, width_px), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=_figure_size(scene, legend_rows, width_px), dpi=_DPI, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     # "auto": cells of 3 px or more are sharp blocks of their exact colour; smaller ones (big
@@ -236,7 +236,7 @@ def draw_figure(
     if scene.surprise_field is not None:
         extent = (scene.surprise_field <= (end if at is None else at)) & ~scene.walls
         _outline(ax, extent, style="dashed", width=1.2, z=4)
-    if len(shown) <= MAX_LABELS:
+    if len(shown) <= _MAX_LABELS:
         _label_obstacles(ax, scene, shown, fig.get_size_inches())
 
     for i, route in enumerate(scene.routes):
@@ -304,7 +304,7 @@ def draw_figure(
     return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
 
 
-MAX_LABELS = 40  # more obstacles than this: labels would only cover the grid
+_MAX_LABELS = 40  # more obstacles than this: labels would only cover the grid
 
 
 def _label_obstacles(
@@ -315,10 +315,10 @@ def _label_obstacles(
     Sizes are estimated (about 6 px a character at 8 pt), which is enough to keep labels of
     nearby seeds apart without a second layout pass.
     """
-    grid_w = (float(size_in[0]) - 1.75) * DPI
+    grid_w = (float(size_in[0]) - 1.75) * _DPI
     cell = grid_w / scene.width
     placed: list[tuple[float, float, float, float]] = []
-    pt = DPI / 72.0
+    pt = _DPI / 72.0
     for ob in shown:
         if ob.surprise:
             text = f"{ob.id}: surprise at t={ob.appears_at}"

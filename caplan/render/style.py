@@ -18,6 +18,7 @@ __all__ = [
     "INK",
     "LATER",
     "MAX_LEVELS",
+    "OKABE_ITO",
     "RGB",
     "SURPRISE",
     "WALL",
