@@ -39,14 +39,18 @@ __all__ = [
     "ERROR_RESPONSES",
     "ErrorBody",
     "ErrorDetail",
+    "caplan_error_body",
+    "caplan_error_response",
+    "error_body",
     "error_response",
     "install_error_handlers",
+    "internal_error_body",
     "status_of",
 ]
 
-log = logging.getLogger("caplan.api")
+_log = logging.getLogger("caplan.api")
 
-TIMEOUT_RETRY_AFTER_S = "1"
+_TIMEOUT_RETRY_AFTER_S = "1"
 
 
 class ErrorDetail(BaseModel):
@@ -93,6 +97,28 @@ def status_of(exc: CaplanError) -> int:
     return 422
 
 
+def error_body(
+    code: str,
+    message: str,
+    field: str | None = None,
+    details: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """The one shape of an error, in a response or a stream's last line (``ErrorDetail``)."""
+    body: dict[str, Any] = {"code": code, "message": message, "field": field}
+    if details:
+        body["details"] = _json_safe(details)
+    return body
+
+
+def caplan_error_body(exc: CaplanError) -> dict[str, Any]:
+    return error_body(exc.code, exc.message, exc.field, exc.details or None)
+
+
+def internal_error_body() -> dict[str, Any]:
+    """What a client learns of a bug of ours (the traceback goes to the log only)."""
+    return error_body("INTERNAL", "internal error; it has been logged")
+
+
 def error_response(
     status: int,
     code: str,
@@ -102,9 +128,12 @@ def error_response(
     details: list[dict[str, Any]] | None = None,
     headers: dict[str, str] | None = None,
 ) -> JSONResponse:
-    body: dict[str, Any] = {"code": code, "message": message, "field": field}
-    if details:
-        body["details"] = _json_safe(details)
+    return _json_response(status, error_body(code, message, field, details), headers)
+
+
+def _json_response(
+    status: int, body: dict[str, Any], headers: dict[str, str] | None
+) -> JSONResponse:
     return JSONResponse({"error": body}, status_code=status, headers=headers)
 
 
@@ -126,10 +155,8 @@ def _json_safe(value: Any) -> Any:
 
 def caplan_error_response(exc: CaplanError) -> JSONResponse:
     status = status_of(exc)
-    headers = {"Retry-After": TIMEOUT_RETRY_AFTER_S} if status == 503 else None
-    return error_response(
-        status, exc.code, exc.message, exc.field, details=exc.details or None, headers=headers
-    )
+    headers = {"Retry-After": _TIMEOUT_RETRY_AFTER_S} if status == 503 else None
+    return _json_response(status, caplan_error_body(exc), headers)
 
 
 def _validation_response(exc: RequestValidationError) -> JSONResponse:
@@ -178,14 +205,14 @@ async def _on_http_error(request: Request, exc: Exception) -> JSONResponse:
 
 
 async def _on_bug(request: Request, exc: Exception) -> JSONResponse:
-    log.exception("internal error on %s %s", request.method, request.url.path, exc_info=exc)
-    return error_response(500, "INTERNAL", "internal error; it has been logged", None)
+    _log.exception("internal error on %s %s", request.method, request.url.path, exc_info=exc)
+    return _json_response(500, internal_error_body(), None)
 
 
 async def _on_client_gone(request: Request, exc: Exception) -> JSONResponse:
     # The client hung up while sending its body: nobody will read this answer, and it is
     # not a bug of ours (it was logged as an internal error with a traceback).
-    log.info("client left during the body of %s %s", request.method, request.url.path)
+    _log.info("client left during the body of %s %s", request.method, request.url.path)
     return error_response(
         400, "CLIENT_DISCONNECTED", "the connection closed before the whole body arrived", None
     )

@@ -7,23 +7,27 @@ or a hazard raster takes long enough to stall ``/healthz`` if it ran there.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Annotated, Any
+
+from pydantic import TypeAdapter, ValidationError
 
 from caplan.core import plan, predict, prepare
 from caplan.engine import IntervalCallback, run
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.grid import walls_rows
 from caplan.result import Result
-from caplan.scenario import Scenario, check_time, load_scenario
+from caplan.scenario import MAX_STEPS, Scenario, load_scenario
 from caplan.world import World
 
 from .body import parse_json
+from .models import PredictRequest
 from .service import Service
 
-__all__ = ["plan_job", "predict_job", "prepare_job", "run_job"]
+__all__ = ["plan_job", "predict_job", "prepare_job", "run_job", "time_left"]
 
 
-def _remaining(deadline: float) -> float:
+def time_left(deadline: float) -> float:
+    """Seconds left before ``deadline`` (monotonic); none left is the TIMEOUT error."""
     left = deadline - time.monotonic()
     if left <= 0:
         raise PlanningTimeout("planning did not finish within the deadline")
@@ -31,10 +35,8 @@ def _remaining(deadline: float) -> float:
 
 
 def _scenario_data(raw: bytes, service: Service) -> Any:
-    data = parse_json(raw, service.settings.max_json_depth)
-    if not isinstance(data, dict):
-        raise ScenarioError(f"a scenario is a JSON object, got {type(data).__name__}")
-    return data
+    # Whether it is a JSON object is the library's check (load_scenario), not repeated here.
+    return parse_json(raw, service.settings.max_json_depth)
 
 
 def plan_job(raw: bytes, service: Service, deadline: float) -> tuple[Scenario, Result]:
@@ -44,7 +46,7 @@ def plan_job(raw: bytes, service: Service, deadline: float) -> tuple[Scenario, R
         scenario,
         registry=service.registry,
         limits=service.settings.limits(),
-        timeout=_remaining(deadline),
+        timeout=time_left(deadline),
     )
     return scenario, result
 
@@ -56,7 +58,7 @@ def prepare_job(raw: bytes, service: Service) -> World:
 
 
 def run_job(world: World, deadline: float, on_interval: IntervalCallback) -> Result:
-    _remaining(deadline)
+    time_left(deadline)
     return run(world, deadline=deadline, on_interval=on_interval)
 
 
@@ -69,6 +71,21 @@ def _prefixed(exc: ScenarioError, prefix: str) -> ScenarioError:
     return out
 
 
+# ``at`` checked by PredictRequest's own field (its bounds and strictness are declared there once);
+# the scenario is validated by the library, with the registry and limits of this service.
+_AT = TypeAdapter(Annotated[int, PredictRequest.model_fields["at"]])
+_KEYS = tuple(PredictRequest.model_fields)
+
+
+def _predict_at(value: object) -> int:
+    try:
+        return _AT.validate_python(value)
+    except ValidationError:
+        raise ScenarioError(
+            f"at must be an integer time step from 0 to {MAX_STEPS}, got {value!r}", field="at"
+        ) from None
+
+
 def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
     """``{"time": T, "occupied": [...]}`` for a body ``{"scenario": {...}, "at": T}``."""
     data = parse_json(raw, service.settings.max_json_depth)
@@ -76,20 +93,16 @@ def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
         raise ScenarioError(
             f'the body is a JSON object {{"scenario": ..., "at": T}}, got {type(data).__name__}'
         )
-    unknown = sorted(set(data) - {"scenario", "at"})
+    unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ScenarioError(
-            f"unknown field {unknown[0]!r}; expected only scenario and at", field=unknown[0]
+            f"unknown field {unknown[0]!r}; expected only {' and '.join(_KEYS)}", field=unknown[0]
         )
-    for key in ("scenario", "at"):
+    for key in _KEYS:
         if key not in data:
             raise ScenarioError(f"{key} is required", field=key)
-    at = check_time(data["at"])
+    at = _predict_at(data["at"])
     scenario = data["scenario"]
-    if not isinstance(scenario, dict):
-        raise ScenarioError(
-            f"a scenario is a JSON object, got {type(scenario).__name__}", field="scenario"
-        )
     try:
         occupied = predict(
             scenario, at, registry=service.registry, limits=service.settings.limits()

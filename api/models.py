@@ -7,7 +7,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from caplan.result import Interval, Result
-from caplan.scenario import Scenario
+from caplan.scenario import MAX_STEPS, Scenario
 
 from .errors import ErrorDetail
 
@@ -26,7 +26,10 @@ class PredictRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     scenario: Scenario
-    at: int = Field(ge=0, description="the time step to predict")
+    # The one declaration of what ``at`` may be: api/jobs.py validates the body against it.
+    at: int = Field(
+        ge=0, le=MAX_STEPS, strict=True, description="the time step to predict, 0 to 10^12"
+    )
 
 
 class PredictAnswer(BaseModel):

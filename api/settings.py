@@ -7,6 +7,7 @@ service enforce the same rules.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 
@@ -17,6 +18,10 @@ from caplan.limits import InputLimits
 from caplan.registry import RegistryOptions
 
 __all__ = ["Settings", "get_settings"]
+
+
+# The library's InputLimits holds the defaults; the settings only make them settable.
+_LIMITS = InputLimits()
 
 
 def _cpus() -> int:
@@ -31,11 +36,21 @@ class Settings(BaseSettings):
 
     model_config = SettingsConfigDict(env_prefix="CAPLAN_", extra="ignore", frozen=True)
 
-    max_cells: int = Field(default=4_000_000, ge=1, description="largest grid, width x height")
-    max_obstacles: int = Field(default=1_000, ge=0, description="most obstacles in a scenario")
-    max_events: int = Field(default=1_000, ge=0, description="most events in a scenario")
-    max_hazards: int = Field(default=16, ge=0, description="most hazard rasters in a scenario")
-    max_time: int = Field(default=1_000_000, ge=1, description="largest limits.max_time accepted")
+    max_cells: int = Field(
+        default=_LIMITS.max_cells, ge=1, description="largest grid, width x height"
+    )
+    max_obstacles: int = Field(
+        default=_LIMITS.max_obstacles, ge=0, description="most obstacles in a scenario"
+    )
+    max_events: int = Field(
+        default=_LIMITS.max_events, ge=0, description="most events in a scenario"
+    )
+    max_hazards: int = Field(
+        default=_LIMITS.max_hazards, ge=0, description="most hazard rasters in a scenario"
+    )
+    max_time: int = Field(
+        default=_LIMITS.max_time, ge=1, description="largest limits.max_time accepted"
+    )
     max_body_bytes: int = Field(default=8 * 1024 * 1024, ge=1, description="largest request body")
     max_json_depth: int = Field(default=32, ge=2, description="deepest JSON nesting accepted")
     plan_timeout_s: float = Field(default=10.0, gt=0, description="deadline of one request, s")
@@ -52,13 +67,9 @@ class Settings(BaseSettings):
     workers: int = Field(default=1, ge=1, description="default of caplan serve --workers")
 
     def limits(self) -> InputLimits:
-        return InputLimits(
-            max_cells=self.max_cells,
-            max_obstacles=self.max_obstacles,
-            max_events=self.max_events,
-            max_hazards=self.max_hazards,
-            max_time=self.max_time,
-        )
+        """The library's limits with every field taken from the setting of the same name."""
+        fields = dataclasses.fields(InputLimits)
+        return InputLimits(**{field.name: getattr(self, field.name) for field in fields})
 
     def registry_options(self) -> RegistryOptions:
         # Reuse the library's own parsing of the three plugin variables.

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks import fronts, growth, paper, static
-from benchmarks.harness import Config, machine_info
+from benchmarks.harness import Config, machine_info, write_json
 from benchmarks.report import markdown
 
 SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
@@ -72,11 +72,11 @@ def main(argv: list[str] | None = None) -> int:
             "repeat": cfg.repeat,
         }
         results["sections"][name] = section
-        (out / f"{name}.json").write_text(json.dumps(section, indent=1) + "\n")
+        write_json(out / f"{name}.json", section)
         print(f"[{name}: {section['seconds']:.1f} s]", file=sys.stderr, flush=True)
     if "growth" in results["sections"]:
         growth.plot(results["sections"]["growth"], out / "growth.png")
-    (out / "latest.json").write_text(json.dumps(results, indent=1) + "\n")
+    write_json(out / "latest.json", results)
     text = markdown(results)
     (out / "latest.md").write_text(text)
     print(text)

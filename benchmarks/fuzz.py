@@ -17,12 +17,13 @@ The run is bounded (examples per operation, and a wall-clock budget); the server
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
+
+from benchmarks.harness import emit_report
 
 __all__ = ["FUZZ_ENV", "FuzzReport", "fuzz", "main"]
 
@@ -209,11 +210,7 @@ def main(argv: list[str] | None = None) -> int:
 
         with Server(workers=1, env=FUZZ_ENV) as server:
             report = fuzz(server.url, examples=args.examples, seed=args.seed, budget_s=args.budget)
-    text = json.dumps(asdict(report), indent=2)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as out:
-            out.write(text + "\n")
+    emit_report(report, args.json)
     return 1 if report.failures else 0
 
 

@@ -6,17 +6,26 @@ all peers run in this one process, one after the other, on the same inputs.
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Config", "data_dir", "machine_info", "median_ms", "ratio"]
+__all__ = [
+    "Config",
+    "data_dir",
+    "emit_report",
+    "machine_info",
+    "median_ms",
+    "ratio",
+    "write_json",
+]
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -54,6 +63,19 @@ def data_dir() -> Path:
     """MovingAI maps: ``$CAPLAN_BENCH_DATA`` or the repository's own ``data/movingai``."""
     env = os.environ.get("CAPLAN_BENCH_DATA")
     return Path(env) if env else REPO / "data" / "movingai"
+
+
+def write_json(path: Path, data: Any, *, indent: int = 1) -> None:
+    """A results file: JSON ending in a newline, so that git diffs of results stay readable."""
+    path.write_text(json.dumps(data, indent=indent) + "\n")
+
+
+def emit_report(report: Any, path: str | Path | None) -> None:
+    """A run's report (a dataclass) as JSON on stdout, and also in ``path`` when one is given."""
+    data = asdict(report)
+    print(json.dumps(data, indent=2))
+    if path:
+        write_json(Path(path), data, indent=2)
 
 
 def _version(dist: str) -> str | None:

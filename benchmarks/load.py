@@ -30,11 +30,13 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 import httpx
+
+from benchmarks.harness import emit_report
 
 __all__ = [
     "LoadReport",
@@ -395,10 +397,7 @@ def main(argv: list[str] | None = None) -> int:
             server_pid=pid,
             workers=None if args.url else args.workers,
         )
-    text = json.dumps(asdict(report), indent=2)
-    print(text)
-    if args.json:
-        args.json.write_text(text + "\n")
+    emit_report(report, args.json)
     return 1 if report.errors else 0
 
 

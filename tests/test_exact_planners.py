@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from hypothesis import HealthCheck, assume, event, given, settings
+from cases import cases
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 from reference import (
     Timeline,
@@ -32,14 +33,6 @@ import caplan
 from caplan.result import Result
 
 PLANNERS = ("adaptive", "exact_time", "exact_length")
-
-
-def cases(n: int) -> settings:
-    return settings(
-        max_examples=n,
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
 
 
 # -- strategies ------------------------------------------------------------------------------------

@@ -12,21 +12,13 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from cases import cases
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from reference import Timeline, exact, hazard_steps
 
 import caplan
 from caplan.field import NEVER
-
-
-def cases(n: int) -> settings:
-    return settings(
-        max_examples=n,
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
-
 
 # -- strategies ------------------------------------------------------------------------------------
 

@@ -28,18 +28,18 @@ from caplan.result import Interval
 from .. import formats
 from ..body import read_body
 from ..deps import ServiceDep
-from ..errors import ERROR_RESPONSES
+from ..errors import ERROR_RESPONSES, caplan_error_body, internal_error_body
 from ..examples import openapi_examples
 from ..jobs import plan_job, prepare_job, run_job
 from ..openapi import json_body
 
-__all__ = ["router"]
+__all__ = ["plan_route", "plan_stream_route", "router"]
 
-log = logging.getLogger("caplan.api")
+_log = logging.getLogger("caplan.api")
 
 router = APIRouter(prefix="/v1", tags=["planning"])
 
-NDJSON = "application/x-ndjson"
+_NDJSON = "application/x-ndjson"
 
 
 def _plan_answers() -> dict[int | str, dict[str, Any]]:
@@ -105,9 +105,9 @@ def _line(payload: dict[str, Any]) -> bytes:
     responses={
         **ERROR_RESPONSES,
         200: {
-            "description": "NDJSON: interval lines, then one result (or error) line",
+            "description": "_NDJSON: interval lines, then one result (or error) line",
             "content": {
-                NDJSON: {
+                _NDJSON: {
                     "schema": {
                         "oneOf": [
                             {"$ref": "#/components/schemas/IntervalLine"},
@@ -152,21 +152,12 @@ async def plan_stream_route(request: Request, service: ServiceDep) -> StreamingR
         try:
             last = await service.pool.run(job, deadline)
         except CaplanError as exc:
-            last = _line({"type": "error", "error": exc.to_dict()})
+            last = _line({"type": "error", "error": caplan_error_body(exc)})
         except _ClientGone:  # pragma: no cover - nobody reads this any more
             last = b""
         except Exception:  # a bug of ours: logged, and the client still gets a last line
-            log.exception("internal error while streaming a plan")
-            last = _line(
-                {
-                    "type": "error",
-                    "error": {
-                        "code": "INTERNAL",
-                        "message": "internal error; it has been logged",
-                        "field": None,
-                    },
-                }
-            )
+            _log.exception("internal error while streaming a plan")
+            last = _line({"type": "error", "error": internal_error_body()})
         queue.put_nowait(last)
         queue.put_nowait(None)
 
@@ -180,4 +171,4 @@ async def plan_stream_route(request: Request, service: ServiceDep) -> StreamingR
             gone.set()
             task.cancel()
 
-    return StreamingResponse(lines(), media_type=NDJSON, headers={"X-Accel-Buffering": "no"})
+    return StreamingResponse(lines(), media_type=_NDJSON, headers={"X-Accel-Buffering": "no"})

@@ -7,13 +7,12 @@ Body: a scenario, as for ``/v1/plan``. Query: ``planner`` (like ``caplan plan --
 
 from __future__ import annotations
 
-import time
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
 
-from caplan.errors import PlanningTimeout, ScenarioError
+from caplan.errors import ScenarioError
 from caplan.render import INSTALL_HINT, VizUnavailable, parse_planners, render_png, require_viz
 from caplan.scenario import MAX_STEPS
 
@@ -21,14 +20,15 @@ from ..body import parse_json, read_body
 from ..deps import ServiceDep
 from ..errors import ERROR_RESPONSES, ErrorBody, error_response
 from ..examples import openapi_examples
+from ..jobs import time_left
 from ..openapi import json_body
 from ..service import Service
 
-__all__ = ["router"]
+__all__ = ["render_route", "router"]
 
 router = APIRouter(prefix="/v1", tags=["pictures"])
 
-PNG = "image/png"
+_PNG = "image/png"
 
 Planner = Literal["adaptive", "exact_time", "exact_length"]
 
@@ -42,12 +42,9 @@ def _render_job(
     at: int | None,
     width: int,
 ) -> bytes:
+    # Whether it is a JSON object is the library's check (load_scenario), not repeated here.
     data: Any = parse_json(raw, service.settings.max_json_depth)
-    if not isinstance(data, dict):
-        raise ScenarioError(f"a scenario is a JSON object, got {type(data).__name__}")
-    left = deadline - time.monotonic()
-    if left <= 0:
-        raise PlanningTimeout("planning did not finish within the deadline")
+    left = time_left(deadline)
     image = render_png(
         data,
         planner=planner,
@@ -66,13 +63,13 @@ def _render_job(
     response_class=Response,
     responses={
         **ERROR_RESPONSES,
-        200: {"content": {PNG: {}}, "description": "the figure, a PNG"},
+        200: {"content": {_PNG: {}}, "description": "the figure, a _PNG"},
         501: {
             "model": ErrorBody,
             "description": f"VIZ_MISSING: the service was installed without {INSTALL_HINT}",
         },
     },
-    summary="Draw a scenario's run as a PNG figure",
+    summary="Draw a scenario's run as a _PNG figure",
     openapi_extra=json_body("Scenario", openapi_examples()),
 )
 async def render_route(
@@ -106,4 +103,4 @@ async def render_route(
         lambda deadline: _render_job(raw, service, deadline, planner, chosen, at, width),
         pool.deadline(),
     )
-    return Response(content=png, media_type=PNG)
+    return Response(content=png, media_type=_PNG)

@@ -29,6 +29,7 @@ __all__ = [
     "inline_hazards",
     "read_json",
     "read_map",
+    "read_scenario_args",
     "read_scenario_file",
 ]
 
@@ -113,6 +114,16 @@ def read_scenario_file(
         loaded = read_map(ref, **opts) if key == "ros" else {"walls": read_movingai_map(ref)}
         data["grid"] = {**loaded, **rest}
     return data
+
+
+def read_scenario_args(args: argparse.Namespace) -> tuple[dict[str, Any], HazardOptions]:
+    """The scenario of a command with the map and hazard options (plan, predict), maps and
+    rasters inlined, and the hazard options it was read with."""
+    hazards = hazard_options(args)
+    data = read_scenario_file(
+        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
+    )
+    return inline_hazards(data, hazards), hazards
 
 
 # --- hazard rasters -------------------------------------------------------------------------

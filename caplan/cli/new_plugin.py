@@ -14,15 +14,29 @@ from pathlib import Path
 from string import Template
 
 from caplan.errors import CaplanError
+from caplan.plugin import API_VERSION, GROUPS
+
+__all__ = [
+    "CONTRACT_TESTS",
+    "HELP",
+    "HEURISTIC",
+    "INIT",
+    "KINDS",
+    "NAME",
+    "NEIGHBORHOOD",
+    "PYPROJECT",
+    "README",
+    "STEP_POLICY",
+    "TEST",
+    "files",
+    "register",
+    "run",
+    "scenario_text",
+]
 
 NAME = "new-plugin"
 HELP = "write a ready-to-install plugin package (entry point, module, README, tests)"
 
-KINDS = {
-    "heuristic": ("caplan.heuristics", "HeuristicPlugin"),
-    "neighborhood": ("caplan.neighborhoods", "NeighborhoodPlugin"),
-    "step_policy": ("caplan.step_policies", "StepPolicyPlugin"),
-}
 _NAME_RE = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
 
@@ -121,7 +135,7 @@ class $cls(HeuristicPlugin):
     name = "$name"
     description = "Chebyshev distance max(dx, dy) times `weight` (admissible for weight <= 1)."
     Params = ${cls}Params
-    api_version = 1  # the caplan plugin API this was written against
+    api_version = $api_version  # the caplan plugin API this was written against
 
     def estimate(self, dx: FloatArray, dy: FloatArray) -> FloatArray:
         # dx, dy: absolute column and row differences to the goal, float arrays of any shape.
@@ -150,7 +164,7 @@ class $cls(NeighborhoodPlugin):
     name = "$name"
     description = "A plus-shaped step: up to `range` cells along a row or a column."
     Params = ${cls}Params
-    api_version = 1  # the caplan plugin API this was written against
+    api_version = $api_version  # the caplan plugin API this was written against
 
     def offsets(self) -> IntArray:
         # (n, 2) ints (dx, dy); never (0, 0), no repeats, the same at every call.
@@ -181,7 +195,7 @@ class $cls(StepPolicyPlugin):
     name = "$name"
     description = "Ts = half the time the nearest obstacle needs to reach the robot, capped."
     Params = ${cls}Params
-    api_version = 1  # the caplan plugin API this was written against
+    api_version = $api_version  # the caplan plugin API this was written against
 
     def choose(self, ctx: StepContext) -> StepDecision:
         times = [float(self.params.max_steps)]
@@ -267,6 +281,13 @@ _KIND_TEXT = {
 }
 
 
+# The kinds this command writes: every plugin group's kind that has a template above. The group
+# comes from caplan.plugin.GROUPS (one declaration); a kind without a template is not offered.
+KINDS: dict[str, str] = {
+    base.kind: group for group, base in GROUPS.items() if base.kind in _KIND_TEXT
+}
+
+
 def scenario_text(kind: str, name: str) -> str:
     """An example scenario (JSON) that uses the new plugin."""
     walls = [
@@ -299,7 +320,7 @@ def scenario_text(kind: str, name: str) -> str:
 
 def files(name: str, kind: str) -> dict[str, str]:
     """Relative path -> text of every file of the package."""
-    group, base = KINDS[kind]
+    group = KINDS[kind]
     module_text, check, usage = _KIND_TEXT[kind]
     cls = "".join(part.capitalize() for part in name.split("_") if part) or "Plugin"
     dist = "caplan-" + name.replace("_", "-")
@@ -310,10 +331,10 @@ def files(name: str, kind: str) -> dict[str, str]:
         "dist": dist,
         "module": module,
         "group": group,
-        "base": base,
-        "kind": kind.replace("_", " "),
+        "api_version": str(API_VERSION),
+        "kind": _kind_words(kind),
         "check": check,
-        "description": f"A caplan {kind.replace('_', ' ')} plugin: {name}.",
+        "description": f"A caplan {_kind_words(kind)} plugin: {name}.",
     }
     values["usage"] = Template(usage).substitute(values)
     values["extra_imports"] = "from typing import Literal\n" if kind == "heuristic" else ""
@@ -333,7 +354,7 @@ def files(name: str, kind: str) -> dict[str, str]:
     }
 
 
-def values_kind(kind: str) -> str:
+def _kind_words(kind: str) -> str:
     return kind.replace("_", " ")
 
 
@@ -352,7 +373,7 @@ def run(args: argparse.Namespace) -> int:
         )
     from caplan.registry import BUILTIN_DISTRIBUTION, default_registry
 
-    group = KINDS[kind][0]
+    group = KINDS[kind]
     for plugin in default_registry().plugins:
         if (plugin.entry.group, plugin.entry.name) == (group, name) and (
             plugin.entry.distribution == BUILTIN_DISTRIBUTION
@@ -369,7 +390,7 @@ def run(args: argparse.Namespace) -> int:
         path = root / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
-    print(f"wrote {root}/ - a caplan {values_kind(kind)} plugin registered as {name!r} in {group}")
+    print(f"wrote {root}/ - a caplan {_kind_words(kind)} plugin registered as {name!r} in {group}")
     where = root.as_posix() if root.is_absolute() else f"./{root.as_posix()}"
     print("next:")
     print(f'  pip install "{where}[test]"          # add -e while you work on it')

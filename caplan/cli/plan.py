@@ -14,17 +14,16 @@ from caplan.cli._common import (
     add_map_arguments,
     emit_json,
     emit_text,
-    hazard_options,
-    inline_hazards,
-    read_scenario_file,
+    read_scenario_args,
 )
 from caplan.core import PLANNERS
 from caplan.errors import ScenarioError
+from caplan.exports import FORMATS
+
+__all__ = ["HELP", "NAME", "register", "run"]
 
 NAME = "plan"
 HELP = "plan and simulate a scenario; print the result (JSON, or --format csv|geojson|ros-path)"
-
-_FORMATS = ("json", "csv", "geojson", "ros-path")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -34,7 +33,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     add_hazard_arguments(parser)
     parser.add_argument(
         "--format",
-        choices=_FORMATS,
+        choices=tuple(FORMATS),  # the formats caplan.exports writes, named there once
         default="json",
         help="output format (default json, the result of SPEC section 6)",
     )
@@ -74,15 +73,11 @@ def run(args: argparse.Namespace) -> int:
     from caplan.exports import Georef, export_result
     from caplan.scenario import load_scenario
 
-    hazards = hazard_options(args)
     if args.step_seconds is not None and not 0 < args.step_seconds < float("inf"):
         raise ScenarioError(
             f"--step-seconds must be a number > 0, got {args.step_seconds}", field="step_seconds"
         )
-    data = read_scenario_file(
-        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
-    )
-    data = inline_hazards(data, hazards)
+    data, hazards = read_scenario_args(args)
     start = _start_time(args.start_time)
     scenario = load_scenario(data)
     result = plan(scenario, planner=args.planner, timeout=args.timeout)

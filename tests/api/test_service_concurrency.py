@@ -17,9 +17,11 @@ from service_helpers import ClientFactory, example
 pytestmark = pytest.mark.anyio
 
 
-async def test_healthz_and_small_plans_answer_while_a_plan_runs(
-    make_client: ClientFactory, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def _hold_plans_named_held(
+    monkeypatch: pytest.MonkeyPatch,
+) -> tuple[threading.Event, threading.Event]:
+    """Plans of a scenario named "held" wait in their planning thread until ``gate`` is set;
+    ``entered`` says one has started waiting. Other plans run as usual."""
     from caplan.api.routes import plan as plan_routes
 
     gate = threading.Event()
@@ -33,6 +35,13 @@ async def test_healthz_and_small_plans_answer_while_a_plan_runs(
         return real_plan_job(raw, service, deadline)
 
     monkeypatch.setattr(plan_routes, "plan_job", held)
+    return gate, entered
+
+
+async def test_healthz_and_small_plans_answer_while_a_plan_runs(
+    make_client: ClientFactory, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    gate, entered = _hold_plans_named_held(monkeypatch)
     slow_body = {**example("quickstart"), "name": "held"}
     order: list[str] = []
     async with make_client(plan_timeout_s=60, plan_concurrency=2) as client:
@@ -60,19 +69,7 @@ async def test_healthz_and_small_plans_answer_while_a_plan_runs(
 async def test_a_queued_request_times_out_instead_of_waiting_forever(
     make_client: ClientFactory, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from caplan.api.routes import plan as plan_routes
-
-    gate = threading.Event()
-    entered = threading.Event()
-    real_plan_job = plan_routes.plan_job
-
-    def held(raw: bytes, service: Any, deadline: float) -> Any:
-        if b'"held"' in raw:
-            entered.set()
-            gate.wait(timeout=30)
-        return real_plan_job(raw, service, deadline)
-
-    monkeypatch.setattr(plan_routes, "plan_job", held)
+    gate, entered = _hold_plans_named_held(monkeypatch)
     # One planning thread, held; a second request waits for it and must get TIMEOUT.
     async with make_client(plan_timeout_s=0.3, plan_concurrency=1) as client:
         task = asyncio.create_task(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from caplan.api.settings import Settings, get_settings
 
@@ -14,6 +16,12 @@ def test_defaults_match_the_issue() -> None:
     assert s.plan_timeout_s == 10
     assert s.cors_origin_list() == []
     assert s.limits() == InputLimits()
+
+
+def test_every_library_limit_is_a_setting_with_the_library_default() -> None:
+    """One source of the defaults: the settings take InputLimits' own, field by field."""
+    for field in dataclasses.fields(InputLimits):
+        assert Settings.model_fields[field.name].default == field.default, field.name
 
 
 def test_environment_is_read(monkeypatch: pytest.MonkeyPatch) -> None:
