@@ -112,3 +112,17 @@ def test_an_unknown_kind_is_an_argparse_error(capsys: pytest.CaptureFixture[str]
         main(["new-plugin", "x", "--kind", "planner"])
     assert exit_.value.code == 2
     assert "invalid choice: 'planner'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_templates_follow_the_plugin_contract_declared_once(kind: str) -> None:
+    """Group and API version come from caplan.plugin, not restated in the command."""
+    from caplan.cli.new_plugin import KINDS as WRITTEN
+    from caplan.cli.new_plugin import files
+    from caplan.plugin import API_VERSION, GROUPS
+
+    assert WRITTEN[kind] in GROUPS and GROUPS[WRITTEN[kind]].kind == kind
+    written = files(f"my_{kind}", kind)
+    module = written[f"src/caplan_my_{kind}/plugin.py"]
+    assert f"api_version = {API_VERSION} " in module
+    assert "$" not in module  # every placeholder was filled
