@@ -11,6 +11,8 @@ from typing import TextIO
 from caplan.cli._common import read_scenario_file
 from caplan.errors import ScenarioError
 
+__all__ = ["FORMATS", "HELP", "NAME", "ProgressBar", "register", "run"]
+
 NAME = "render"
 HELP = "draw a run as a PNG figure or a GIF animation (needs caplan[viz])"
 
