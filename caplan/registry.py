@@ -31,8 +31,11 @@ __all__ = [
     "PluginEntry",
     "Registry",
     "RegistryOptions",
+    "check_plugin_class",
     "default_registry",
     "discover",
+    "find_entries",
+    "load_entry",
     "short_group",
 ]
 

@@ -47,6 +47,7 @@ from caplan.registry import (
 )
 
 __all__ = [
+    "LOCAL_DISTRIBUTION",
     "ContractError",
     "NotAdmissibleError",
     "check_declaration",

@@ -56,8 +56,21 @@ __all__ = [
     "GoalChange",
     "ObstacleArrival",
     "World",
+    "build_neighborhood",
+    "build_planner",
+    "check_cell",
+    "check_free_at_start",
+    "check_limits",
+    "check_max_time",
+    "check_unique_ids",
+    "choose_heuristic",
+    "compile_events",
     "compile_fields",
+    "compile_hazards",
+    "compile_moves",
+    "compile_obstacle",
     "compile_world",
+    "neighborhood_offsets",
 ]
 
 IntArray = npt.NDArray[np.int64]

@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from caplan import prepare
 from caplan.errors import ScenarioError
-from caplan.io.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
 from caplan.field import NEVER
+from caplan.io.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
 
 WIND_FROM_NORTH = "flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
 WIND_FROM_SOUTH = "flatland_centerIgnit_3mph180deg7hr_atmRAWS_ArrivalTime.asc"

@@ -39,10 +39,7 @@ MODULES = module_names()
 # Core modules that break the rule today and that the core redesign (not this test's author) is
 # rewriting: the lead lists or renames the names and deletes the entry. Strict: a module that
 # comes right, or is moved away, fails here until its entry goes.
-KNOWN_CORE_GAPS = {
-    "caplan.registry": "check_plugin_class, find_entries, load_entry are public but unlisted",
-    "caplan.testing": "LOCAL_DISTRIBUTION is public but unlisted",
-}
+KNOWN_CORE_GAPS: dict[str, str] = {}
 
 
 def _marks(name: str) -> pytest.MarkDecorator | tuple[()]:

@@ -15,8 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from reference import astar_static
 
-from caplan.search.astar import H_ZERO
 from caplan.search import KernelHeuristic, Moves, SearchOutcome, search_cells
+from caplan.search.astar import H_ZERO
 
 SQRT2 = math.sqrt(2.0)
 

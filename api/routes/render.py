@@ -7,7 +7,7 @@ Body: a scenario, as for ``/v1/plan``. Query: ``planner`` (like ``caplan plan --
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
@@ -29,8 +29,6 @@ __all__ = ["render_route", "router"]
 router = APIRouter(prefix="/v1", tags=["pictures"])
 
 _PNG = "image/png"
-
-Planner = Literal["adaptive", "exact_time", "exact_length"]
 
 
 def _render_job(
@@ -75,7 +73,14 @@ def _render_job(
 async def render_route(
     request: Request,
     service: ServiceDep,
-    planner: Annotated[Planner | None, Query(description="override scenario.planner.name")] = None,
+    planner: Annotated[
+        str | None,
+        Query(
+            min_length=1,
+            max_length=200,
+            description="override scenario.planner.name (a caplan.planners plugin)",
+        ),
+    ] = None,
     compare: Annotated[
         str | None,
         Query(
@@ -96,7 +101,7 @@ async def render_route(
         return error_response(501, exc.code, exc.message, None)
     if planner is not None and compare is not None:
         raise ScenarioError("give either planner or compare, not both", field="compare")
-    chosen = parse_planners(compare) if compare is not None else None
+    chosen = parse_planners(compare, service.registry) if compare is not None else None
     raw = await read_body(request, service.settings.max_body_bytes)
     pool = service.pool
     png = await pool.run(

@@ -17,7 +17,7 @@ from caplan.cli._common import (
     read_scenario_args,
 )
 from caplan.errors import ScenarioError
-from caplan.exports import FORMATS
+from caplan.io.exports import FORMATS
 
 __all__ = ["HELP", "NAME", "register", "run"]
 
@@ -34,7 +34,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     add_hazard_arguments(parser)
     parser.add_argument(
         "--format",
-        choices=tuple(FORMATS),  # the formats caplan.exports writes, named there once
+        choices=tuple(FORMATS),  # the formats caplan.io.exports writes, named there once
         default="json",
         help="output format (default json, the result of SPEC section 6)",
     )
