@@ -30,10 +30,10 @@ __all__ = [
     "H_ZERO",
     "astar_cells",
     "heap_pop",
-    "settle_next",
     "heap_push",
     "heuristic_at",
     "label_search",
+    "settle_next",
     "trace_path",
 ]
 
