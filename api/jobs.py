@@ -30,7 +30,7 @@ def time_left(deadline: float) -> float:
     """Seconds left before ``deadline`` (monotonic); none left is the TIMEOUT error."""
     left = deadline - time.monotonic()
     if left <= 0:
-        raise PlanningTimeout("planning did not finish within the deadline")
+        raise PlanningTimeout()
     return left
 
 

@@ -75,7 +75,7 @@ class PlanningPool:
                 return await asyncio.wait_for(asyncio.shield(future), wait)
             except TimeoutError:
                 future.cancel()
-                raise PlanningTimeout("planning did not finish within the deadline") from None
+                raise PlanningTimeout() from None
             except asyncio.CancelledError:
                 future.cancel()
                 raise

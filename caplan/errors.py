@@ -53,7 +53,7 @@ class CaplanError(Exception):
         return f"{self.field}: {self.message}" if self.field else self.message
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON error body used by the CLI and the service."""
+        """The error as a JSON-ready dict: code, message, field (and details when there are)."""
         body: dict[str, Any] = {"code": self.code, "message": self.message, "field": self.field}
         if self.details:
             body["details"] = self.details

@@ -9,7 +9,7 @@ from fixtures.plugins.support import pip_install, run_caplan, run_python
 
 from caplan.cli import main
 
-KINDS = ("heuristic", "neighborhood", "step_policy")
+KINDS = ("heuristic", "neighborhood", "step_policy", "planner")
 
 
 @pytest.fixture(scope="module")
@@ -109,9 +109,9 @@ def test_an_existing_folder_is_never_overwritten(
 
 def test_an_unknown_kind_is_an_argparse_error(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_:
-        main(["new-plugin", "x", "--kind", "planner"])
+        main(["new-plugin", "x", "--kind", "robot"])
     assert exit_.value.code == 2
-    assert "invalid choice: 'planner'" in capsys.readouterr().err
+    assert "invalid choice: 'robot'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("kind", KINDS)

@@ -1,4 +1,4 @@
-"""``caplan new-plugin NAME --kind heuristic|neighborhood|step_policy [--dir DIR]``.
+"""``caplan new-plugin NAME --kind heuristic|neighborhood|step_policy|planner [--dir DIR]``.
 
 Writes a ready plugin package: ``pyproject.toml`` with the entry point, the plugin module, a README,
 an example scenario and tests that call caplan's contract check. Installed, it passes its own
@@ -24,6 +24,7 @@ __all__ = [
     "KINDS",
     "NAME",
     "NEIGHBORHOOD",
+    "PLANNER",
     "PYPROJECT",
     "README",
     "STEP_POLICY",
@@ -206,6 +207,41 @@ class $cls(StepPolicyPlugin):
         return StepDecision(max(1, math.floor(min(times))), tuple(o.id for o in ctx.obstacles))
 '''
 
+PLANNER = '''\
+"""The `$name` planner: proposes the robot's next moves (caplan runs and verifies them)."""
+
+from __future__ import annotations
+
+from caplan.plugin import PlannerPlugin, Proposal, Situation
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class ${cls}Params(BaseModel):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"every": 3}]})
+    every: int = Field(default=5, ge=1, le=100_000, description="moves executed between replans")
+
+
+class $cls(PlannerPlugin):
+    name = "$name"
+    description = "The earliest safe arrival, replanned every `every` moves."
+    Params = ${cls}Params
+    cost = "steps"  # what it minimises: caplan picks a default heuristic admissible for it
+    api_version = $api_version  # the caplan plugin API this was written against
+
+    def propose(self, situation: Situation) -> Proposal:
+        # caplan's own compiled searches on what is known now: search_frozen(horizon),
+        # search_earliest(), search_shortest().
+        found = situation.search_earliest()
+        every = self.params.every
+        return Proposal(
+            found.path,
+            every,
+            situation.time + every,
+            expanded=found.expanded,
+            time_cut=found.time_cut,
+        )
+'''
+
 TEST = '''\
 """Tests of $dist: the contract check, the entry point, a plan with it."""
 
@@ -259,6 +295,12 @@ def test_contract(params: dict[str, object]) -> None:
 def test_contract(params: dict[str, object]) -> None:
     check_step_policy($cls, params)
 """,
+    "planner": """\
+@pytest.mark.parametrize("params", example_params($cls))
+def test_contract(params: dict[str, object]) -> None:
+    # Every plan of random worlds passes caplan's independent verifier, the same twice.
+    check_planner($cls, params)
+""",
 }
 
 _KIND_TEXT = {
@@ -278,6 +320,7 @@ _KIND_TEXT = {
         "check_step_policy",
         '"planner": {"step_policy": {"name": "$name", "max_steps": 8}}',
     ),
+    "planner": (PLANNER, "check_planner", '"planner": {"name": "$name", "every": 3}'),
 }
 
 
@@ -305,6 +348,8 @@ def scenario_text(kind: str, name: str) -> str:
         fire["neighborhood"] = {"name": name, "range": 2}
     elif kind == "heuristic":
         planner["heuristic"] = {"name": name, "weight": 0.9}
+    elif kind == "planner":
+        planner = {"name": name, "every": 3}
     else:
         planner["step_policy"] = {"name": name, "max_steps": 8}
     scenario = {
