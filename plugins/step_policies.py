@@ -2,10 +2,25 @@
 
 The paper (Charalampous et al., ACRI 2012, eqs. 6-8) writes Do(i, j) = dist(Oi, Oj)/2 * re(i)
 and Vr(i) = dist(r, Oi)/2 * re(i), and calls both "the time in which obstacle i will reach half
-the distance". With the rate in neighbourhood steps per time step a time is a distance divided by
-the rate, so this module computes distance / 2 / rate. Distances are Euclidean, in cells, between
-the obstacles' current extents (a disc around each seed's centroid that holds what the obstacle
+the distance". A time is a distance divided by a speed, so this module computes distance / 2 /
+speed, where the speed is the front's: ``rate`` (neighbourhood steps per time step) times how far
+one step of the obstacle's neighbourhood reaches (its longest offset, in cells). That is the
+measure the extents use too, so two obstacles that make the same maps (Moore range 2 at rate 1,
+Moore range 1 at rate 2) get the same Ts. Distances are Euclidean, in cells, between the
+obstacles' current extents (a disc around each seed's centroid that holds what the obstacle
 occupies now), so that an obstacle that has already grown towards the robot counts as nearer.
+
+Reduction 1 (parameter ``reduction1``) reads one of two sentences of the paper:
+
+* ``"pairs"`` (default): "in case the time to impact between the robot and an obstacle is
+  smaller than the collision time between obstacles, this time interval is selected as the new
+  time step, ensuring that robot will avoid impact". A pair whose joining segment does not cross
+  the robot's path leaves Do; Vr keeps every obstacle.
+* ``"obstacles"``: "only No - k obstacles need to be taken into account". An obstacle in no
+  crossing pair leaves Vr as well (a lone obstacle, having no pairs, always counts).
+
+Reduction 2 drops an obstacle that a faster front (by the speed above) already covers: every cell
+the covered one may hold at t lies in the cells the other one surely holds at t.
 """
 
 from __future__ import annotations
@@ -13,14 +28,26 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
+from caplan.field import bfs_steps
 from caplan.plugin import ObstacleView, StepContext, StepDecision, StepPolicyPlugin
 
-__all__ = ["Fixed", "Paper", "compress_path", "segments_cross"]
+__all__ = [
+    "Fixed",
+    "FixedParams",
+    "Front",
+    "Paper",
+    "PaperParams",
+    "compress_path",
+    "reach_squared",
+    "segments_cross",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -89,89 +116,202 @@ def _pairs(n: int) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     return ii, jj
 
 
+def reach_squared(offsets: npt.NDArray[np.int64]) -> int:
+    """The squared length of the longest offset: one neighbourhood step's reach, squared."""
+    offsets = np.asarray(offsets, dtype=np.int64).reshape(-1, 2)
+    return int(np.max(offsets[:, 0] ** 2 + offsets[:, 1] ** 2)) if len(offsets) else 0
+
+
+def _cells(steps: int, reach_sq: int) -> float:
+    # sqrt(steps^2 * reach^2) from one exact integer: Moore range 2 for n steps and Moore range 1
+    # for 2n steps then give the very same float, not two roundings of one value.
+    return math.sqrt(steps * steps * reach_sq)
+
+
+@dataclass(frozen=True, slots=True)
+class Front:
+    """One obstacle as the policy measures it at time ``t``, in cells and time steps."""
+
+    view: ObstacleView
+    speed: float  # cells per time step: rate x reach of one neighbourhood step
+    extent: float  # radius of a disc about the centroid holding it when it next exists
+    reserve: float  # how much farther it can still grow (inf when unbounded)
+    delay: int  # time steps until it appears (0 once it exists)
+
+    @classmethod
+    def at(cls, view: ObstacleView, t: int) -> Front:
+        reach_sq = reach_squared(view.offsets)
+        when = max(t, view.appears_at)
+        rings = max(view.rings(when), 0)
+        reserve = math.inf
+        if view.max_extent is not None:
+            reserve = _cells(view.max_extent - rings, reach_sq)
+        return cls(
+            view=view,
+            speed=math.sqrt(view.rate * view.rate * reach_sq),
+            extent=view.seed_radius + _cells(rings, reach_sq),
+            reserve=reserve,
+            delay=when - t,
+        )
+
+    def time_to_cover(self, distance: float) -> float:
+        """Time steps until this front has covered ``distance`` cells (inf if it never will)."""
+        if distance > self.reserve or self.speed == 0.0:
+            return math.inf
+        return self.delay + distance / self.speed
+
+
+class PaperParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    reduction1: Literal["pairs", "obstacles"] = Field(
+        default="pairs",
+        description=(
+            "pairs: non-crossing pairs leave Do, Vr keeps every obstacle; obstacles: an obstacle "
+            "in no crossing pair leaves Vr too"
+        ),
+    )
+
+
 class Paper(StepPolicyPlugin):
     name = "paper"
     description = "Ts = min(Do, Vr) of Charalampous et al. (2012), with both of its reductions."
+    Params = PaperParams
 
     def choose(self, ctx: StepContext) -> StepDecision:
         t = ctx.time
-        rx, ry = ctx.position
-        gx, gy = ctx.goal
-        reach = float(
-            np.max(np.maximum(np.abs(ctx.robot_offsets[:, 0]), np.abs(ctx.robot_offsets[:, 1])))
-        )
-        # Never predict past the earliest the robot could be at the goal: beyond it the prediction
-        # only blocks cells the robot will have left (the paper's "best case").
-        bound = max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
-        times: list[float] = [bound]
-
-        live = [o for o in ctx.obstacles if o.still_growing(t)]
-        live = self._drop_swallowed(live, t)
-        considered: set[str] = set()
-
-        # Reduction 1 excludes an obstacle from the whole step computation (the paper: "the
-        # rest of the obstacles are excluded") when no segment joining it to another crosses the
-        # path; Vr then counts only the obstacles left. A lone obstacle has no pairs: it counts.
-        if len(live) >= 2:
-            times.extend(self._pair_times(live, t, ctx, considered))
+        times: list[float] = [_goal_bound(ctx)]
+        fronts = [Front.at(o, t) for o in ctx.obstacles if o.still_growing(t)]
+        fronts = _drop_covered(fronts, t, ctx)
+        pairs = _crossing_pairs(fronts, ctx)
+        for a, b in pairs:
+            gap = max(0.0, math.dist(a.view.centroid, b.view.centroid) - a.extent - b.extent)
+            # Do(i, j) and Do(j, i): each front covers half the gap at its own speed.
+            times.extend((a.time_to_cover(gap / 2.0), b.time_to_cover(gap / 2.0)))
+        paired = {f.view.id for pair in pairs for f in pair}
+        if self.params.reduction1 == "pairs" or len(fronts) == 1:
+            near = fronts
         else:
-            considered.update(o.id for o in live)
-
-        for o in live:
-            if o.id not in considered:
-                continue
-            delay = max(0, o.appears_at - t)
-            gap = max(0.0, math.dist((rx, ry), o.centroid) - o.radius(max(t, o.appears_at)))
-            times.append(delay + gap / 2.0 / float(o.rate))
-
-        if ctx.hazard_occupancy is not None:
-            # A raster has no seed or rate; what matters is when it first reaches the robot's
-            # path (its cell included), and we predict half that far, like Vr.
-            path = ctx.path if len(ctx.path) else np.array([ctx.position])
-            arrival = int(ctx.hazard_occupancy[path[:, 1], path[:, 0]].min())
-            arrival = min(arrival, int(ctx.hazard_occupancy[ry, rx]))
-            if arrival < ctx.max_time:
-                times.append((arrival - t) / 2.0)
-
+            near = [f for f in fronts if f.view.id in paired]
+        times.extend(_robot_time(f, ctx.position) for f in near)
+        hazard = _hazard_time(ctx)
+        if hazard is not None:
+            times.append(hazard)
         steps = max(1, math.floor(min(times)))
-        return StepDecision(steps, tuple(o.id for o in live if o.id in considered))
+        named = paired | {f.view.id for f in near}
+        return StepDecision(steps, tuple(f.view.id for f in fronts if f.view.id in named))
 
-    @staticmethod
-    def _drop_swallowed(obstacles: list[ObstacleView], t: int) -> list[ObstacleView]:
-        """Reduction 2: an obstacle already inside a faster one is left to that one."""
-        kept: list[ObstacleView] = []
-        radius = {id(o): o.radius(t) for o in obstacles}  # once each, not once per pair
-        speed = {id(o): float(o.rate) for o in obstacles}
-        for j in obstacles:
-            swallowed = any(
-                i is not j
-                and speed[id(i)] > speed[id(j)]
-                and t >= i.appears_at
-                and t >= j.appears_at
-                and math.dist(i.centroid, j.centroid) + radius[id(j)] <= radius[id(i)]
-                for i in obstacles
-            )
-            if not swallowed:
-                kept.append(j)
-        return kept
 
-    @staticmethod
-    def _pair_times(
-        obstacles: list[ObstacleView], t: int, ctx: StepContext, considered: set[str]
-    ) -> list[float]:
-        """Reduction 1 then Do: only pairs whose joining segment crosses the robot's path."""
-        n = len(obstacles)
-        ii, jj = _pairs(n)
-        centres = np.array([o.centroid for o in obstacles], dtype=np.float64)
-        path = ctx.path if len(ctx.path) >= 2 else np.array([ctx.position, ctx.goal])
-        crossing = segments_cross(centres[ii], centres[jj], compress_path(path))
-        out: list[float] = []
-        for i, j in zip(ii[crossing], jj[crossing], strict=True):
-            a, b = obstacles[i], obstacles[j]
-            ta, tb = max(t, a.appears_at), max(t, b.appears_at)
-            gap = max(0.0, math.dist(a.centroid, b.centroid) - a.radius(ta) - b.radius(tb))
-            # Do(i, j) and Do(j, i): each at its own rate, from when it exists.
-            out.append(max(0, a.appears_at - t) + gap / 2.0 / float(a.rate))
-            out.append(max(0, b.appears_at - t) + gap / 2.0 / float(b.rate))
-            considered.update((a.id, b.id))
-        return out
+def _goal_bound(ctx: StepContext) -> float:
+    """The fewest steps the robot needs to the goal: predicting further only closes cells it
+    will have left (the paper's "best case")."""
+    (rx, ry), (gx, gy) = ctx.position, ctx.goal
+    reach = float(np.max(np.abs(ctx.robot_offsets)))
+    return max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
+
+
+def _robot_time(front: Front, position: tuple[int, int]) -> float:
+    """Vr: the time for the front to cover half its gap to the robot."""
+    gap = max(0.0, math.dist(position, front.view.centroid) - front.extent)
+    return front.time_to_cover(gap / 2.0)
+
+
+def _hazard_time(ctx: StepContext) -> float | None:
+    """Half the time until a hazard raster reaches the robot's path (its cell included).
+
+    A raster has no seed or rate; what matters is when it first reaches the path, and we predict
+    half that far, like Vr."""
+    if ctx.hazard_occupancy is None:
+        return None
+    rx, ry = ctx.position
+    path = ctx.path if len(ctx.path) else np.array([ctx.position])
+    arrival = int(ctx.hazard_occupancy[path[:, 1], path[:, 0]].min())
+    arrival = min(arrival, int(ctx.hazard_occupancy[ry, rx]))
+    return (arrival - ctx.time) / 2.0 if arrival < ctx.max_time else None
+
+
+def _crossing_pairs(fronts: list[Front], ctx: StepContext) -> list[tuple[Front, Front]]:
+    """Reduction 1: the pairs whose joining segment crosses the robot's current path."""
+    if len(fronts) < 2:
+        return []
+    ii, jj = _pairs(len(fronts))
+    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
+    path = ctx.path if len(ctx.path) >= 2 else np.array([ctx.position, ctx.goal])
+    crossing = segments_cross(centres[ii], centres[jj], compress_path(path))
+    return [(fronts[i], fronts[j]) for i, j in zip(ii[crossing], jj[crossing], strict=True)]
+
+
+def _drop_covered(fronts: list[Front], t: int, ctx: StepContext) -> list[Front]:
+    """Reduction 2: an obstacle that a faster front already covers is left to that one."""
+    if len(fronts) < 2:
+        return fronts
+    cover = _Coverage(ctx)
+    return [
+        j
+        for j in fronts
+        if not any(i is not j and i.speed > j.speed and cover(i, j, t) for i in fronts)
+    ]
+
+
+class _Coverage:
+    """Does obstacle i surely hold, at t, every cell that obstacle j may hold then?
+
+    j's cells are bounded from above by its spread through walls; i's from below by its spread
+    around every cell that may be a wall (T = 0 and not a seed: the view does not say which
+    cells are walls, nor whether an obstacle passes through them). So the answer is never "yes"
+    too early; the one exception is a seed on a wall of an obstacle with through_walls false,
+    which the view cannot tell from a seed on open ground.
+    """
+
+    def __init__(self, ctx: StepContext) -> None:
+        self.ctx = ctx
+        self._open: npt.NDArray[np.bool_] | None = None
+
+    def open_cells(self) -> npt.NDArray[np.bool_]:
+        if self._open is None:
+            cells = self.ctx.occupancy > 0
+            for o in self.ctx.obstacles:  # seeds have T = 0 too, but are no walls
+                cells[o.seed[:, 1], o.seed[:, 0]] = True
+            self._open = cells
+        return self._open
+
+    def __call__(self, i: Front, j: Front, t: int) -> bool:
+        if t < i.view.appears_at or t < j.view.appears_at:
+            return False
+        (cx, cy), seeds = i.view.centroid, j.view.seed
+        if np.any(np.hypot(seeds[:, 0] - cx, seeds[:, 1] - cy) > i.extent):
+            return False  # a cheap necessary test: j's seed lies outside i's disc
+        height, width = self.ctx.occupancy.shape
+        boxes = [_box(f, width, height) for f in (i, j)]
+        x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
+        x1, y1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
+        # Every path of j's spread stays in its disc, so the window loses none of j's cells;
+        # cutting i's paths at the window only makes its lower bound smaller.
+        window = self.open_cells()[y0:y1, x0:x1]
+        surely_i = _spread(i.view, t, window, (x0, y0), blocked=True)
+        maybe_j = _spread(j.view, t, window, (x0, y0), blocked=False)
+        return not np.any(maybe_j & window & ~surely_i)
+
+
+def _box(front: Front, width: int, height: int) -> tuple[int, int, int, int]:
+    """The grid cells under the front's disc: x0, y0 (inclusive), x1, y1 (exclusive)."""
+    (cx, cy), r = front.view.centroid, front.extent
+    x0, y0 = max(0, math.floor(cx - r)), max(0, math.floor(cy - r))
+    x1, y1 = min(width, math.ceil(cx + r) + 1), min(height, math.ceil(cy + r) + 1)
+    return x0, y0, x1, y1
+
+
+def _spread(
+    view: ObstacleView,
+    t: int,
+    window: npt.NDArray[np.bool_],
+    origin: tuple[int, int],
+    *,
+    blocked: bool,
+) -> npt.NDArray[np.bool_]:
+    """The cells of ``window`` within the obstacle's rings at ``t``, walls blocking or not."""
+    seeds = np.zeros(window.shape, dtype=np.bool_)
+    seeds[view.seed[:, 1] - origin[1], view.seed[:, 0] - origin[0]] = True
+    rings = view.rings(t)
+    steps = bfs_steps(seeds, view.offsets, window | seeds if blocked else None, rings)
+    reached: npt.NDArray[np.bool_] = steps <= rings
+    return reached
