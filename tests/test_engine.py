@@ -345,12 +345,15 @@ def test_paper_policy_ignores_pairs_whose_segment_misses_the_path() -> None:
             {"id": "C", "cells": [[5, 0]], "rate": 0.1},
         ],
     }
-    res = run(sc, "adaptive")
+    drop = {"name": "paper", "reduction1": "obstacles"}
+    res = run(sc, "adaptive", step_policy=drop)
     assert res.status == "reached"
     assert sorted(first(res).obstacles_considered) == ["B", "C"]
-    # Moved so that A-B crosses the path too, A counts.
+    # The default reading keeps Vr for every obstacle: A counts through it.
+    assert sorted(first(run(sc, "adaptive")).obstacles_considered) == ["A", "B", "C"]
+    # Moved so that A-B crosses the path too, A counts in both readings.
     sc["obstacles"][0]["cells"] = [[8, 0]]
-    res = run(sc, "adaptive")
+    res = run(sc, "adaptive", step_policy=drop)
     assert sorted(first(res).obstacles_considered) == ["A", "B", "C"]
 
 
@@ -377,17 +380,21 @@ def test_paper_policy_drops_a_swallowed_obstacle() -> None:
     assert sorted(first(run(sc, "adaptive")).obstacles_considered) == ["big", "far", "small"]
 
 
-def test_paper_policy_step_is_half_the_gap_over_the_rate() -> None:
-    # One obstacle 10 cells from the robot at rate 0.5: Vr = (10 / 2) / 0.5 = 10, less than the
-    # 20 steps the goal is away, so Ts = 10 (distance / rate, not distance * rate).
+def test_paper_policy_step_is_half_the_gap_over_the_front_speed() -> None:
+    # One obstacle 10 cells from the robot at rate 0.5, von Neumann (a step reaches 1 cell):
+    # Vr = (10 / 2) / 0.5 = 10, less than the 20 steps the goal is away, so Ts = 10
+    # (distance / speed, not distance * rate).
     sc = {
         "grid": open_grid(41, 21),
         "start": [0, 10],
         "goal": [20, 10],
-        "obstacles": [{"id": "o", "cells": [[0, 0]], "rate": 0.5}],
+        "obstacles": [{"id": "o", "cells": [[0, 0]], "rate": 0.5, "neighborhood": "von_neumann"}],
     }
     res = run(sc, "adaptive")
     assert first(res).step == 10 and first(res).obstacles_considered == ["o"]
+    # Moore: a step reaches sqrt(2) cells, the front moves 0.5 * sqrt(2) a step: Ts = 7.
+    sc["obstacles"][0]["neighborhood"] = "moore"
+    assert first(run(sc, "adaptive")).step == 7
     # Nothing near: Ts is bounded by the moves to the goal.
     sc["obstacles"][0]["cells"] = [[40, 0]]
     assert first(run(sc, "adaptive")).step == 20
