@@ -45,7 +45,6 @@ __all__ = [
     "Paper",
     "PaperParams",
     "compress_path",
-    "reach_squared",
     "segments_cross",
 ]
 
@@ -116,12 +115,6 @@ def _pairs(n: int) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     return ii, jj
 
 
-def reach_squared(offsets: npt.NDArray[np.int64]) -> int:
-    """The squared length of the longest offset: one neighbourhood step's reach, squared."""
-    offsets = np.asarray(offsets, dtype=np.int64).reshape(-1, 2)
-    return int(np.max(offsets[:, 0] ** 2 + offsets[:, 1] ** 2)) if len(offsets) else 0
-
-
 def _cells(steps: int, reach_sq: int) -> float:
     # sqrt(steps^2 * reach^2) from one exact integer: Moore range 2 for n steps and Moore range 1
     # for 2n steps then give the very same float, not two roundings of one value.
@@ -140,7 +133,8 @@ class Front:
 
     @classmethod
     def at(cls, view: ObstacleView, t: int) -> Front:
-        reach_sq = reach_squared(view.offsets)
+        # The longest offset, squared: an exact integer (the view's reach is its square root).
+        reach_sq = round(view.ring_reach * view.ring_reach)
         when = max(t, view.appears_at)
         rings = max(view.rings(when), 0)
         reserve = math.inf

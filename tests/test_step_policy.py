@@ -345,3 +345,15 @@ def test_figure_4_arrives_within_2_percent_of_the_optimum() -> None:
     arrival = caplan.plan(sc).arrival_time
     assert best is not None and arrival is not None
     assert arrival <= 1.02 * best
+
+
+def test_the_comparison_script_counts_what_it_planned() -> None:
+    from benchmarks.policies import compare, table
+
+    reachable, tallies = compare(6, seed=7)
+    assert 0 <= reachable <= 6
+    for t in tallies.values():
+        assert t.verified == 6  # no surprises: every adaptive plan is safe
+        assert len(t.ratios) <= min(t.reached, reachable) and all(r >= 1.0 for r in t.ratios)
+        assert 0 <= t.shortened <= t.intervals
+    assert "| pairs |" in table(6, reachable, tallies)
