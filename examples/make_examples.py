@@ -65,8 +65,8 @@ SCENARIOS: dict[str, dict[str, Any]] = {
     },
     "paper-fig3-six-obstacles": {
         "name": "Paper figure 3",
-        "description": "200x200, six obstacles of different rates; only two of the segments "
-        "joining them cross the robot's path.",
+        "description": "200x200, six obstacles of different rates; at t = 0 nine of the 15 "
+        "segments joining them cross the robot's path, so all six enter the step computation.",
         "grid": open_grid(200),
         "start": [10, 190],
         "goal": [190, 10],
