@@ -238,11 +238,20 @@ def _drop_covered(fronts: list[Front], t: int, ctx: StepContext) -> list[Front]:
     """Reduction 2: an obstacle that a faster front already covers is left to that one."""
     if len(fronts) < 2:
         return fronts
-    cover = _Coverage(ctx)
+    speed = np.array([f.speed for f in fronts])
+    extent = np.array([f.extent for f in fronts])
+    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
+    exists = np.array([t >= f.view.appears_at for f in fronts])
+    gap = np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1))
+    # may[i, j]: i is faster, both exist, and j's centroid (inside the hull of its seeds, which
+    # a cover must hold) lies in i's disc. Only those pairs are worth a spread.
+    may = (speed[:, None] > speed[None, :]) & (gap <= extent[:, None]) & exists[:, None]
+    may &= exists[None, :]
+    cover = _Coverage(ctx, fronts, t)
     return [
         j
-        for j in fronts
-        if not any(i is not j and i.speed > j.speed and cover(i, j, t) for i in fronts)
+        for n, j in enumerate(fronts)
+        if not any(cover(int(i), n) for i in np.flatnonzero(may[:, n]))
     ]
 
 
@@ -253,42 +262,48 @@ class _Coverage:
     around every cell that may be a wall (T = 0 and not a seed: the view does not say which
     cells are walls, nor whether an obstacle passes through them). So the answer is never "yes"
     too early; the one exception is a seed on a wall of an obstacle with through_walls false,
-    which the view cannot tell from a seed on open ground.
+    which the view cannot tell from a seed on open ground. Each spread is done once per call of
+    the policy, in the box under the obstacle's disc: every path of a spread stays in that disc.
     """
 
-    def __init__(self, ctx: StepContext) -> None:
-        self.ctx = ctx
-        self._open: npt.NDArray[np.bool_] | None = None
+    def __init__(self, ctx: StepContext, fronts: list[Front], t: int) -> None:
+        self.fronts, self.t = fronts, t
+        self.shape = ctx.occupancy.shape
+        self.open = ctx.occupancy > 0
+        for o in ctx.obstacles:  # seeds have T = 0 too, but are no walls
+            self.open[o.seed[:, 1], o.seed[:, 0]] = True
+        self._surely: dict[int, npt.NDArray[np.bool_]] = {}
+        self._maybe: dict[int, tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]] = {}
 
-    def open_cells(self) -> npt.NDArray[np.bool_]:
-        if self._open is None:
-            cells = self.ctx.occupancy > 0
-            for o in self.ctx.obstacles:  # seeds have T = 0 too, but are no walls
-                cells[o.seed[:, 1], o.seed[:, 0]] = True
-            self._open = cells
-        return self._open
+    def __call__(self, i: int, j: int) -> bool:
+        x0, y0, x1, y1 = _box(self.fronts[i], self.shape)
+        xs, ys = self.maybe(j)
+        inside = (xs >= x0) & (xs < x1) & (ys >= y0) & (ys < y1)
+        return bool(inside.all()) and bool(self.surely(i)[ys - y0, xs - x0].all())
 
-    def __call__(self, i: Front, j: Front, t: int) -> bool:
-        if t < i.view.appears_at or t < j.view.appears_at:
-            return False
-        (cx, cy), seeds = i.view.centroid, j.view.seed
-        if np.any(np.hypot(seeds[:, 0] - cx, seeds[:, 1] - cy) > i.extent):
-            return False  # a cheap necessary test: j's seed lies outside i's disc
-        height, width = self.ctx.occupancy.shape
-        boxes = [_box(f, width, height) for f in (i, j)]
-        x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
-        x1, y1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
-        # Every path of j's spread stays in its disc, so the window loses none of j's cells;
-        # cutting i's paths at the window only makes its lower bound smaller.
-        window = self.open_cells()[y0:y1, x0:x1]
-        surely_i = _spread(i.view, t, window, (x0, y0), blocked=True)
-        maybe_j = _spread(j.view, t, window, (x0, y0), blocked=False)
-        return not np.any(maybe_j & window & ~surely_i)
+    def surely(self, i: int) -> npt.NDArray[np.bool_]:
+        """The cells of i's box that i surely holds at t (walls, maybe, blocking)."""
+        if i not in self._surely:
+            x0, y0, x1, y1 = _box(self.fronts[i], self.shape)
+            window = self.open[y0:y1, x0:x1]
+            self._surely[i] = _spread(self.fronts[i].view, self.t, window, (x0, y0))
+        return self._surely[i]
+
+    def maybe(self, j: int) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+        """The open cells j may hold at t (through walls), as grid x and y arrays."""
+        if j not in self._maybe:
+            x0, y0, x1, y1 = _box(self.fronts[j], self.shape)
+            window = self.open[y0:y1, x0:x1]
+            held = _spread(self.fronts[j].view, self.t, None, (x0, y0), window.shape) & window
+            ys, xs = np.nonzero(held)
+            self._maybe[j] = (xs + x0, ys + y0)
+        return self._maybe[j]
 
 
-def _box(front: Front, width: int, height: int) -> tuple[int, int, int, int]:
+def _box(front: Front, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
     """The grid cells under the front's disc: x0, y0 (inclusive), x1, y1 (exclusive)."""
     (cx, cy), r = front.view.centroid, front.extent
+    height, width = shape
     x0, y0 = max(0, math.floor(cx - r)), max(0, math.floor(cy - r))
     x1, y1 = min(width, math.ceil(cx + r) + 1), min(height, math.ceil(cy + r) + 1)
     return x0, y0, x1, y1
@@ -297,15 +312,17 @@ def _box(front: Front, width: int, height: int) -> tuple[int, int, int, int]:
 def _spread(
     view: ObstacleView,
     t: int,
-    window: npt.NDArray[np.bool_],
+    passable: npt.NDArray[np.bool_] | None,
     origin: tuple[int, int],
-    *,
-    blocked: bool,
+    shape: tuple[int, ...] | None = None,
 ) -> npt.NDArray[np.bool_]:
-    """The cells of ``window`` within the obstacle's rings at ``t``, walls blocking or not."""
-    seeds = np.zeros(window.shape, dtype=np.bool_)
+    """The cells of a window within the obstacle's rings at ``t``: through the ``passable``
+    cells (seeds included), or through everything when it is None."""
+    size = passable.shape if passable is not None else shape
+    assert size is not None
+    seeds = np.zeros(size, dtype=np.bool_)
     seeds[view.seed[:, 1] - origin[1], view.seed[:, 0] - origin[0]] = True
     rings = view.rings(t)
-    steps = bfs_steps(seeds, view.offsets, window | seeds if blocked else None, rings)
+    steps = bfs_steps(seeds, view.offsets, None if passable is None else passable | seeds, rings)
     reached: npt.NDArray[np.bool_] = steps <= rings
     return reached
