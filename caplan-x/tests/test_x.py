@@ -14,6 +14,7 @@ from caplan_x import X
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenario.json"
 
+
 @pytest.mark.parametrize("params", example_params(X))
 def test_contract(params: dict[str, object]) -> None:
     # Every plan of random worlds passes caplan's independent verifier, the same twice.
