@@ -16,7 +16,7 @@ from benchmarks.fuzz import FUZZ_ENV, fuzz
 from benchmarks.load import Server
 
 EXAMPLES = 40  # per operation and generation mode: a few hundred cases in all
-BUDGET_S = 100.0  # wall-clock cap; the run normally takes well under a minute
+BUDGET_S = 240.0  # wall-clock cap; well under a minute on a quiet machine, 150 s at load 10
 
 
 @pytest.fixture(scope="module")
