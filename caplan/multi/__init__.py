@@ -1,0 +1,1 @@
+"""Many agents among spreading hazards (SPEC section 11): safe intervals, prioritized, CBS."""
