@@ -1,0 +1,135 @@
+"""Vertex and swap conflicts between agents' trajectories (SPEC section 11).
+
+A track is where one agent stands from its ``start_time`` on, one cell per step. After its last
+cell an agent either stays there for ever (``stays``: ``at_goal`` ``stay``, or an agent with no
+path left on its start) or is gone (``leave``: it went through the exit). Two agents conflict
+when they stand on one cell at one time (vertex), or swap cells between ``t`` and ``t + 1``
+(edge). A vertex conflict that lasts several steps (two agents parked on one cell) is reported once,
+at its first time.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+__all__ = ["Conflict", "Track", "find_conflicts", "pair_conflicts"]
+
+C = TypeVar("C", bound=Hashable)
+
+
+@dataclass(frozen=True)
+class Track(Generic[C]):
+    cells: Sequence[C]
+    start_time: int
+    stays: bool
+
+    @property
+    def end_time(self) -> int:
+        return self.start_time + len(self.cells) - 1
+
+    def at(self, t: int) -> C | None:
+        """The cell at ``t``, or None when the agent is not there (before, or gone)."""
+        i = t - self.start_time
+        if i < 0 or not self.cells:
+            return None
+        if i < len(self.cells):
+            return self.cells[i]
+        return self.cells[-1] if self.stays else None
+
+
+@dataclass(frozen=True)
+class Conflict(Generic[C]):
+    time: int
+    agents: tuple[int, int]  # a < b
+    cell: C | None = None  # vertex conflict: both on it at ``time``
+    edge: tuple[C, C] | None = None  # swap: agent a moves edge[0] -> edge[1] from ``time``
+
+
+def pair_conflicts(a: int, ta: Track[C], b: int, tb: Track[C]) -> list[Conflict[C]]:
+    """Every conflict between two tracks, in time order (``a < b`` expected)."""
+    if not set(ta.cells).intersection(tb.cells):
+        return []  # no cell in common: neither kind can happen
+    first = max(ta.start_time, tb.start_time)
+    last = max(ta.end_time, tb.end_time)  # after both ends nothing moves
+    out: list[Conflict[C]] = []
+    met_on: C | None = None  # the cell both stood on at t - 1
+    for t in range(first, last + 1):
+        pa, pb = ta.at(t), tb.at(t)
+        here = pa if pa is not None and pa == pb else None
+        if here is not None and here != met_on:
+            out.append(Conflict(t, (a, b), cell=here))
+        met_on = here
+        if t < last and pa is not None and pb is not None and pa != pb:
+            na, nb = ta.at(t + 1), tb.at(t + 1)
+            if na == pb and nb == pa:
+                out.append(Conflict(t, (a, b), edge=(pa, pb)))
+    return out
+
+
+def find_conflicts(tracks: Sequence[Track[C]]) -> list[Conflict[C]]:
+    """Every conflict among the tracks, ordered by time then agents: one sweep over time."""
+    if not tracks:
+        return []
+    first = min(tr.start_time for tr in tracks)
+    last = max(tr.end_time for tr in tracks)  # after every end nothing moves
+    out: list[Conflict[C]] = []
+    before: set[tuple[int, int, C]] = set()  # vertex conflicts going on at t - 1
+    here_now: dict[C, list[int]] = _positions(tracks, first)
+    for t in range(first, last + 1):
+        going: set[tuple[int, int, C]] = set()
+        for c, agents in here_now.items():
+            for x in range(len(agents)):
+                for y in range(x + 1, len(agents)):
+                    key = (min(agents[x], agents[y]), max(agents[x], agents[y]), c)
+                    going.add(key)
+                    if key not in before:
+                        out.append(Conflict(t, (key[0], key[1]), cell=c))
+        before = going
+        if t == last:
+            break
+        out.extend(_swaps(tracks, here_now, t))
+        here_now = _positions(tracks, t + 1)
+    out.sort(key=lambda k: (k.time, k.agents, k.edge is not None))
+    return out
+
+
+def _positions(tracks: Sequence[Track[C]], t: int) -> dict[C, list[int]]:
+    where: dict[C, list[int]] = defaultdict(list)
+    for i, tr in enumerate(tracks):
+        c = tr.at(t)
+        if c is not None:
+            where[c].append(i)
+    return where
+
+
+def _swaps(
+    tracks: Sequence[Track[C]],
+    now: dict[C, list[int]],
+    t: int,
+) -> list[Conflict[C]]:
+    """Agents a, b with a on p and b on q at t, a on q and b on p at t + 1 (p != q)."""
+    out: list[Conflict[C]] = []
+    for p, agents in now.items():
+        for a in agents:
+            q = tracks[a].at(t + 1)
+            if q is None or q == p:
+                continue
+            for b in now.get(q, ()):
+                if b > a and tracks[b].at(t + 1) == p:
+                    out.append(Conflict(t, (a, b), edge=(p, q)))
+                elif b < a and tracks[b].at(t + 1) == p:
+                    out.append(Conflict(t, (b, a), edge=(q, p)))
+    return _unique(out)
+
+
+def _unique(items: list[Conflict[C]]) -> list[Conflict[C]]:
+    seen: set[tuple[int, tuple[int, int]]] = set()
+    out = []
+    for k in items:
+        if (k.time, k.agents) not in seen:
+            seen.add((k.time, k.agents))
+            out.append(k)
+    return out
