@@ -125,7 +125,9 @@ def joint_optimum(
         for (_, done), cost in layer.items():
             if all(done) and (best is None or cost < best):
                 best = cost
-        if best is not None and all(cost + sum(not d for d in st[1]) >= best for st, cost in layer.items() if not all(st[1])):
+        if best is not None and all(
+            cost + sum(not d for d in st[1]) >= best for st, cost in layer.items() if not all(st[1])
+        ):
             return best
         if t == max_time:
             break

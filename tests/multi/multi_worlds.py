@@ -6,11 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from hypothesis import strategies as st
+from multi_brute import Booked
 
 from caplan.field import NEVER
-from caplan.search import Moves
 from caplan.multi.space import Space, make_space
-from multi_brute import Booked
+from caplan.search import Moves
 
 __all__ = ["MOVE_SETS", "World", "moves_named", "worlds"]
 

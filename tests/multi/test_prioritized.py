@@ -10,8 +10,8 @@ from multi_worlds import World, moves_named, worlds
 
 from caplan.errors import ScenarioError
 from caplan.field import NEVER
-from caplan.multi.problem import MultiProblem, make_problem
 from caplan.multi.prioritized import planning_order, prioritized
+from caplan.multi.problem import MultiProblem, make_problem
 
 
 def _book(booked: Booked, path: list[int], t0: int, stays: bool) -> None:

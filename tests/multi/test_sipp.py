@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from multi_brute import bfs_arrival, valid_single_path
+from multi_worlds import World, worlds
 
 from caplan.multi.reservations import Reservations
 from caplan.multi.sipp import sipp
-from multi_brute import bfs_arrival, valid_single_path
-from multi_worlds import World, worlds
 
 
 @settings(max_examples=1500, deadline=None)
@@ -20,9 +20,7 @@ def test_sipp_earliest_arrival_equals_brute_force(world: World, data: st.DataObj
     stay = data.draw(st.booleans())
     t0 = data.draw(st.integers(0, 3))
     max_time = t0 + data.draw(st.integers(0, 16))
-    want = bfs_arrival(
-        world.space, start, goals, world.booked, stay=stay, t0=t0, max_time=max_time
-    )
+    want = bfs_arrival(world.space, start, goals, world.booked, stay=stay, t0=t0, max_time=max_time)
     got = sipp(
         world.space,
         start,
@@ -42,10 +40,10 @@ def test_sipp_earliest_arrival_equals_brute_force(world: World, data: st.DataObj
 def test_waits_for_a_passing_agent() -> None:
     """A corridor: another agent crosses the middle cell at t = 1, so ours waits one step."""
     import numpy as np
+    from multi_worlds import moves_named
 
     from caplan.field import NEVER
     from caplan.multi.space import make_space
-    from multi_worlds import moves_named
 
     space = make_space(np.full((1, 3), NEVER, dtype=np.int64), moves_named("4"))
     a, b, c = (space.flat((x, 0)) for x in range(3))
@@ -57,10 +55,10 @@ def test_waits_for_a_passing_agent() -> None:
 
 def test_stay_needs_a_goal_free_for_ever() -> None:
     import numpy as np
+    from multi_worlds import moves_named
 
     from caplan.field import NEVER
     from caplan.multi.space import make_space
-    from multi_worlds import moves_named
 
     space = make_space(np.full((1, 2), NEVER, dtype=np.int64), moves_named("4"))
     a, b = space.flat((0, 0)), space.flat((1, 0))
