@@ -7,16 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from datafiles import FARSITE
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from caplan import prepare
 from caplan.errors import ScenarioError
-from caplan.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
+from caplan.io.esri import Raster, format_esri_ascii, parse_esri_ascii, read_esri_ascii
 from caplan.field import NEVER
 
-REPO = Path(__file__).resolve().parent.parent
-FARSITE = REPO.parent / "shared" / "data" / "farsite"
 WIND_FROM_NORTH = "flatland_centerIgnit_3mph0deg7hr_atmRAWS_ArrivalTime.asc"
 WIND_FROM_SOUTH = "flatland_centerIgnit_3mph180deg7hr_atmRAWS_ArrivalTime.asc"
 PANTHER = "Panther_1177973_ArrivalTime.asc"
@@ -24,8 +23,6 @@ PANTHER = "Panther_1177973_ArrivalTime.asc"
 
 @pytest.fixture(scope="module")
 def farsite() -> Path:
-    if not FARSITE.is_dir():
-        pytest.fail(f"FARSITE grids are missing at {FARSITE}; shared/ must sit beside the repo")
     return FARSITE
 
 
@@ -171,7 +168,7 @@ def test_farsite_grid_round_trip_gives_the_same_occupancy_field(
 
 def test_geotiff_round_trip(farsite: Path, tmp_path: Path) -> None:
     pytest.importorskip("rasterio")
-    from caplan.geotiff import read_geotiff, write_geotiff
+    from caplan.io.geotiff import read_geotiff, write_geotiff
 
     raster = read_esri_ascii(farsite / WIND_FROM_NORTH)
     write_geotiff(tmp_path / "fire.tif", raster)
@@ -183,7 +180,7 @@ def test_geotiff_round_trip(farsite: Path, tmp_path: Path) -> None:
 def test_geotiff_without_rasterio_says_how_to_install(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    from caplan.geotiff import read_geotiff
+    from caplan.io.geotiff import read_geotiff
 
     monkeypatch.setitem(sys.modules, "rasterio", None)  # import rasterio now fails
     with pytest.raises(ScenarioError, match=r"pip install 'caplan\[geo\]'"):

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from caplan.errors import ScenarioError
-from caplan.grid import read_movingai_map
+from caplan.io.movingai import read_movingai_map
 
 __all__ = [
     "HAZARD_UNITS",
@@ -29,6 +29,7 @@ __all__ = [
     "inline_hazards",
     "read_json",
     "read_map",
+    "read_scenario_args",
     "read_scenario_file",
 ]
 
@@ -64,7 +65,7 @@ def read_map(
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in _ROS_SUFFIXES or suffix in _IMAGE_SUFFIXES:
-        from caplan.rosmap import READINGS, UnknownAs, load_ros_map
+        from caplan.io.rosmap import READINGS, UnknownAs, load_ros_map
 
         if ros_thresholds not in READINGS:
             raise ScenarioError(
@@ -113,6 +114,16 @@ def read_scenario_file(
         loaded = read_map(ref, **opts) if key == "ros" else {"walls": read_movingai_map(ref)}
         data["grid"] = {**loaded, **rest}
     return data
+
+
+def read_scenario_args(args: argparse.Namespace) -> tuple[dict[str, Any], HazardOptions]:
+    """The scenario of a command with the map and hazard options (plan, predict), maps and
+    rasters inlined, and the hazard options it was read with."""
+    hazards = hazard_options(args)
+    data = read_scenario_file(
+        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
+    )
+    return inline_hazards(data, hazards), hazards
 
 
 # --- hazard rasters -------------------------------------------------------------------------
@@ -250,10 +261,10 @@ def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
 def _read_raster(path: str) -> Any:
     suffix = Path(path).suffix.lower()
     if suffix in (".tif", ".tiff"):
-        from caplan.geotiff import read_geotiff
+        from caplan.io.geotiff import read_geotiff
 
         return read_geotiff(path)
-    from caplan.esri import read_esri_ascii
+    from caplan.io.esri import read_esri_ascii
 
     return read_esri_ascii(path)
 
