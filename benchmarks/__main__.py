@@ -1,4 +1,4 @@
-"""``python -m benchmarks [--smoke] [--only static,fronts,paper,growth]``.
+"""``python -m benchmarks [--smoke] [--quick] [--only static,fronts,paper,growth,agents]``.
 
 Runs caplan and its peers in this process, prints the markdown table and writes
 ``benchmarks/results/<section>.json``, ``latest.json``, ``latest.md`` and ``growth.png``
@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from benchmarks import fronts, growth, paper, static
+from benchmarks import agents, fronts, growth, paper, static
 from benchmarks.harness import Config, machine_info, write_json
 from benchmarks.report import markdown
 
@@ -24,6 +24,7 @@ SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
     "fronts": fronts.run,
     "paper": paper.run,
     "growth": growth.run,
+    "agents": agents.run,
 }
 
 
@@ -34,6 +35,9 @@ def main(argv: list[str] | None = None) -> int:
         "--only",
         default=",".join(SECTIONS),
         help="comma-separated sections: " + ", ".join(SECTIONS),
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="long sections (agents) on a small subset"
     )
     parser.add_argument("--repeat", type=int, default=None, help="runs per timing (default 5)")
     parser.add_argument("--out", type=Path, default=None, help="results directory")
@@ -47,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [s for s in chosen if s not in SECTIONS]
     if unknown:
         parser.error(f"unknown section(s) {', '.join(unknown)}; choose from {', '.join(SECTIONS)}")
-    cfg = Config.make(args.smoke, args.repeat)
+    cfg = Config.make(args.smoke, args.repeat, args.quick)
     out = args.out or Path(__file__).resolve().parent / "results" / ("smoke" if args.smoke else "")
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, Any] = {

@@ -34,10 +34,11 @@ REPO = Path(__file__).resolve().parent.parent
 class Config:
     smoke: bool
     repeat: int
+    quick: bool = False  # sections with long runs (agents) take a small subset
 
     @classmethod
-    def make(cls, smoke: bool, repeat: int | None) -> Config:
-        return cls(smoke, repeat if repeat is not None else (1 if smoke else 5))
+    def make(cls, smoke: bool, repeat: int | None, quick: bool = False) -> Config:
+        return cls(smoke, repeat if repeat is not None else (1 if smoke else 5), quick)
 
 
 def median_ms(fn: Callable[[], object], repeat: int, warmup: int = 1) -> float:

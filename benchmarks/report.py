@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from benchmarks.agents import markdown as agents_markdown
+
 __all__ = ["markdown"]
 
 
@@ -124,7 +126,13 @@ def markdown(results: dict[str, Any]) -> str:
         "Versions: " + ", ".join(f"{k} {v}" for k, v in info["versions"].items() if v) + ".",
         "",
     ]
-    makers = {"static": _static, "fronts": _fronts, "paper": _paper, "growth": _growth}
+    makers = {
+        "static": _static,
+        "fronts": _fronts,
+        "paper": _paper,
+        "growth": _growth,
+        "agents": agents_markdown,
+    }
     for name, make in makers.items():
         if name in results["sections"]:
             section = results["sections"][name]

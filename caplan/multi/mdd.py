@@ -23,9 +23,12 @@ def successors(space: Space, table: Reservations, c: int, t: int) -> list[int]:
         out.append(c)
     for k, step in enumerate(space.steps):
         q = c + step
-        if space.move_ok(c, k, t1) and not table.vertex_reserved(q, t1):
-            if not table.swap_blocked(c, q, t):
-                out.append(q)
+        if (
+            space.move_ok(c, k, t1)
+            and not table.vertex_reserved(q, t1)
+            and not table.swap_blocked(c, q, t)
+        ):
+            out.append(q)
     return out
 
 

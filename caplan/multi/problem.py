@@ -31,6 +31,7 @@ __all__ = [
     "MultiProblem",
     "make_problem",
     "outcome_of",
+    "tracks_of",
 ]
 
 AtGoal = Literal["leave", "stay"]

@@ -25,7 +25,7 @@ __all__ = ["Cell", "Space", "make_space"]
 Cell = tuple[int, int]
 IntArray = npt.NDArray[np.int64]
 
-NEVER_INT = int(NEVER)
+_NEVER = int(NEVER)
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class Space:
         return t < self.occ_list[flat]
 
     def move_ok(self, c: int, k: int, t_next: int) -> bool:
-        """Move ``k`` from ``c`` arriving at ``t_next`` is valid against the field (SPEC section 3)."""
+        """Move ``k`` from ``c``, arriving at ``t_next``, is valid against the field (SPEC 3)."""
         occ = self.occ_list
         if t_next >= occ[c + self.steps[k]]:
             return False
@@ -138,12 +138,12 @@ def _reverse_bfs(
     check: npt.NDArray[np.bool_],
 ) -> IntArray:
     """Breadth-first search from the targets along reversed moves (same side cells)."""
-    dist = np.full(occ.shape[0], NEVER_INT, dtype=np.int64)
+    dist = np.full(occ.shape[0], _NEVER, dtype=np.int64)
     queue = np.empty(occ.shape[0], dtype=np.int64)
     head = 0
     tail = 0
     for g in targets:
-        if occ[g] > t0 and dist[g] == NEVER_INT:
+        if occ[g] > t0 and dist[g] == _NEVER:
             dist[g] = 0
             queue[tail] = g
             tail += 1
@@ -152,7 +152,7 @@ def _reverse_bfs(
         head += 1
         for k in range(steps.shape[0]):
             p = q - steps[k]  # a move p -> q by offset k
-            if occ[p] <= t0 or dist[p] != NEVER_INT:
+            if occ[p] <= t0 or dist[p] != _NEVER:
                 continue
             if check[k] and (occ[p + side_a[k]] <= t0 or occ[p + side_b[k]] <= t0):
                 continue

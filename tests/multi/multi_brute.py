@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from caplan.multi.reservations import Reservations
 from caplan.multi.space import Space
 
+Joint = tuple[tuple[int | None, ...], tuple[bool, ...]]
+
 __all__ = ["Booked", "bfs_arrival", "joint_optimum", "valid_single_path"]
 
 
@@ -116,8 +118,7 @@ def joint_optimum(
     for c in starts:
         if not space.free_at(c, 0) or booked.reserved(c, 0):
             return None
-    State = tuple[tuple[int | None, ...], tuple[bool, ...]]
-    layer: dict[State, int] = {}
+    layer: dict[Joint, int] = {}
     for init in _declarations(tuple(starts), (False,) * n, goals, booked, stay, 0):
         layer[init] = 0
     best: int | None = None
@@ -131,7 +132,7 @@ def joint_optimum(
             return best
         if t == max_time:
             break
-        nxt: dict[State, int] = {}
+        nxt: dict[Joint, int] = {}
         for (cells, done), cost in layer.items():
             if all(done):
                 continue

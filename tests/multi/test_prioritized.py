@@ -34,7 +34,7 @@ def problems(draw: st.DrawFn, max_agents: int = 4, max_side: int = 6) -> MultiPr
     if stay:  # a single goal per agent must be its own
         singles = [g[0] for g in goals if len(g) == 1]
         if len(set(singles)) != len(singles):
-            goals = [g if len(g) > 1 else g + [cells[0]] for g in goals]
+            goals = [g if len(g) > 1 else [*g, cells[0]] for g in goals]
     return MultiProblem(
         world.space,
         starts,
