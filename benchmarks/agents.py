@@ -25,7 +25,7 @@ import numpy as np
 from benchmarks.harness import Config, data_dir
 from caplan.field import NEVER
 from caplan.io.movingai import read_movingai_map
-from caplan.multi.cbs import cbs
+from caplan.multi.cbs import CbsOptions, cbs
 from caplan.multi.conflicts import Track, find_conflicts
 from caplan.multi.mapf import read_mapf_scen
 from caplan.multi.prioritized import prioritized
@@ -47,8 +47,23 @@ MAPS = [
 AGENTS = [10, 20, 50, 100, 200]
 LIMIT_S = 30.0
 MAX_LENGTH = 2000
-SOLVERS = ["cbs", "prioritized", "w9_cbs", "w9_icts", "w9_hca", "w9_whca"]
-OPTIMAL = {"cbs", "w9_cbs", "w9_icts"}
+SOLVERS = [
+    "cbs",
+    "cbs_no_bypass",
+    "cbs_plain",
+    "prioritized",
+    "w9_cbs",
+    "w9_icts",
+    "w9_hca",
+    "w9_whca",
+]
+OPTIMAL = {"cbs", "cbs_no_bypass", "cbs_plain", "w9_cbs", "w9_icts"}
+# The improvements measured one by one: all on, bypass off, both off (plain CBS).
+CBS_OPTIONS = {
+    "cbs": CbsOptions(),
+    "cbs_no_bypass": CbsOptions(bypass=False),
+    "cbs_plain": CbsOptions(prioritize=False, bypass=False),
+}
 Cell = tuple[int, int]
 
 
@@ -95,8 +110,8 @@ def _caplan(problem: MultiProblem, solver: str) -> Callable[[], list[list[Cell]]
 
     def once() -> list[list[Cell]] | None:
         deadline = time.monotonic() + LIMIT_S
-        if solver == "cbs":
-            out = cbs(problem, deadline=deadline)
+        if solver in CBS_OPTIONS:
+            out = cbs(problem, deadline=deadline, options=CBS_OPTIONS[solver])
         else:
             out = prioritized(problem, deadline=deadline)
         if out.status != "reached":
@@ -192,14 +207,18 @@ def _warehouse_500(problems: list[str]) -> dict[str, Any]:
     began = time.perf_counter()
     out = prioritized(problem)
     ms = (time.perf_counter() - began) * 1000.0
-    if out.conflicts:
-        problems.append(f"prioritized 500 on warehouse: {len(out.conflicts)} conflicts")
+    stuck = {i for i, p in enumerate(out.plans) if p.status != "reached"}
+    # SPEC section 11: an agent left on its start may conflict with one planned before it
+    unexpected = [k for k in out.conflicts if not stuck.intersection(k.agents)]
+    if unexpected:
+        problems.append(f"prioritized 500 on warehouse: {len(unexpected)} conflicts")
     return {
         "ms": ms,
         "status": out.status,
         "reached": sum(p.status == "reached" for p in out.plans),
         "sum_of_costs": out.sum_of_costs,
         "conflicts": len(out.conflicts),
+        "conflicts_of_agents_left_on_start": len(out.conflicts) - len(unexpected),
     }
 
 
@@ -253,6 +272,8 @@ def _cell(entry: dict[str, Any] | None) -> str:
 def markdown(res: dict[str, Any]) -> list[str]:
     names = {
         "cbs": "caplan cbs",
+        "cbs_no_bypass": "cbs, no bypass",
+        "cbs_plain": "cbs, plain",
         "prioritized": "caplan prioritized",
         "w9_cbs": "w9 CBS",
         "w9_icts": "w9 ICTS",
@@ -281,6 +302,7 @@ def markdown(res: dict[str, Any]) -> list[str]:
             "",
             f"Prioritized, 500 agents on warehouse-10-20-10-2-1: {wh['status']}, "
             f"{wh['reached']} reached, sum of costs {wh['sum_of_costs']}, "
-            f"{wh['conflicts']} conflicts, {wh['ms']:.0f} ms.",
+            f"{wh['conflicts']} conflicts (all of agents left on their starts: "
+            f"{wh['conflicts'] == wh['conflicts_of_agents_left_on_start']}), {wh['ms']:.0f} ms.",
         ]
     return out

@@ -133,6 +133,10 @@ class Reservations:
             t = nxt + 1
             i += 1
 
+    def raw(self) -> tuple[dict[int, list[int]], dict[int, int]]:
+        """The per-cell reserved times and the stays, for hot loops (read only)."""
+        return self._times, self._stay
+
     def vertices(self) -> Iterator[tuple[int, int]]:
         for c, ts in self._times.items():
             for t in ts:

@@ -73,6 +73,7 @@ def sipp(
     heap = [(t0 + h[start], -t0, 0)]
     steps, check, side_a, side_b = space.steps, space.check, space.side_a, space.side_b
     swap = reservations.swap_blocked
+    times_of, stays = reservations.raw()
     expanded = 0
     while heap:
         _, neg_t, s = heapq.heappop(heap)
@@ -89,13 +90,26 @@ def sipp(
         last_departure = hi_of[s]
         for k in range(len(steps)):
             q = c + steps[k]
-            upper = min(last_departure + 1, max_time, occ[q] - 1)  # the latest arrival
+            occ_q = occ[q]
+            # the latest arrival: before the cell burns, within the wait here and max_time
+            upper = last_departure + 1
+            if max_time < upper:
+                upper = max_time
+            if occ_q - 1 < upper:
+                upper = occ_q - 1
             if check[k]:
-                upper = min(upper, occ[c + side_a[k]] - 1, occ[c + side_b[k]] - 1)
+                side = min(occ[c + side_a[k]], occ[c + side_b[k]]) - 1
+                if side < upper:
+                    upper = side
             if upper <= t or h[q] >= INF:
                 continue
-            for lo, hi, a in reservations.intervals_between(q, t + 1, upper, occ[q]):
-                end = min(upper, hi)
+            if not times_of.get(q) and q not in stays:
+                # no reservation on q (the common case): its one interval is [0, T(q))
+                found = [(0, occ_q - 1, t + 1)]
+            else:
+                found = list(reservations.intervals_between(q, t + 1, upper, occ_q))
+            for lo, hi, a in found:
+                end = upper if upper < hi else hi
                 while a <= end and swap(c, q, a - 1):
                     a += 1
                 if a > end:
