@@ -222,6 +222,69 @@ def _warehouse_500(problems: list[str]) -> dict[str, Any]:
     }
 
 
+def _fire(walls: np.ndarray, seeds: list[Cell], steps_per_ring: int) -> np.ndarray:
+    """Occupancy time of a fire spreading one 8-neighbour ring every ``steps_per_ring`` steps
+    through free cells (SPEC section 2 with rate 1 / steps_per_ring, through_walls false)."""
+    height, width = walls.shape
+    dist = np.full(walls.shape, -1, dtype=np.int64)
+    frontier = [s for s in seeds if not walls[s[1], s[0]]]
+    for x, y in frontier:
+        dist[y, x] = 0
+    while frontier:
+        nxt = []
+        for x, y in frontier:
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    qx, qy = x + dx, y + dy
+                    inside = 0 <= qx < width and 0 <= qy < height
+                    if inside and not walls[qy, qx] and dist[qy, qx] < 0:
+                        dist[qy, qx] = dist[y, x] + 1
+                        nxt.append((qx, qy))
+        frontier = nxt
+    return np.where(dist >= 0, dist * steps_per_ring, NEVER).astype(np.int64)
+
+
+def _evacuation(problems: list[str], agents: int = 200) -> dict[str, Any]:
+    """Agents of room-64-64-8 leave through 3 exits while two fires spread (no peer can)."""
+    walls, starts, _ = _instance("room-64-64-8", agents)
+    free = [(x, y) for y in range(walls.shape[0]) for x in range(walls.shape[1]) if not walls[y, x]]
+    exits = [min(free), max(free), min(free, key=lambda c: (c[1], -c[0]))]
+    fires = [_fire(walls, [(20, 20)], 3), _fire(walls, [(45, 40)], 3)]
+    field = np.minimum(np.where(walls, 0, NEVER), np.minimum(*fires)).astype(np.int64)
+    safe = [i for i, s in enumerate(starts) if field[s[1], s[0]] > 0]
+    problem = make_problem(
+        field,
+        _moves4(),
+        [starts[i] for i in safe],
+        [exits] * len(safe),
+        at_goal="leave",
+        max_time=MAX_LENGTH,
+    )
+    began = time.perf_counter()
+    out = prioritized(problem, order="far_first")
+    ms = (time.perf_counter() - began) * 1000.0
+    space = problem.space
+    burnt = sum(
+        1
+        for p in out.plans
+        if p.status == "reached"
+        and any(field[space.xy(c)[1], space.xy(c)[0]] <= t for t, c in enumerate(p.path))
+    )
+    stuck = {i for i, p in enumerate(out.plans) if p.status != "reached"}
+    unexpected = [k for k in out.conflicts if not stuck.intersection(k.agents)]
+    if burnt or unexpected:
+        problems.append(f"evacuation: {burnt} burnt paths, {len(unexpected)} conflicts")
+    egress = [p.arrival for p in out.plans if p.arrival is not None]
+    return {
+        "agents": agents,
+        "exits": [list(e) for e in exits],
+        "out": len(egress),
+        "mean_egress": sum(egress) / len(egress) if egress else None,
+        "worst_egress": max(egress, default=None),
+        "ms": ms,
+    }
+
+
 def run(cfg: Config) -> dict[str, Any]:
     """``cfg.smoke``: one tiny case; ``cfg.quick``: small maps, 10 and 20 agents; else all."""
     if cfg.smoke:
@@ -239,6 +302,7 @@ def run(cfg: Config) -> dict[str, Any]:
     out["geo_mean_cbs_vs_w9"] = _geo_mean(rows)
     if not cfg.smoke:
         out["warehouse_500"] = _warehouse_500(problems)
+        out["evacuation"] = _evacuation(problems)
     return out
 
 
@@ -304,5 +368,14 @@ def markdown(res: dict[str, Any]) -> list[str]:
             f"{wh['reached']} reached, sum of costs {wh['sum_of_costs']}, "
             f"{wh['conflicts']} conflicts (all of agents left on their starts: "
             f"{wh['conflicts'] == wh['conflicts_of_agents_left_on_start']}), {wh['ms']:.0f} ms.",
+        ]
+    ev = res.get("evacuation")
+    if ev:
+        mean = "-" if ev["mean_egress"] is None else f"{ev['mean_egress']:.1f}"
+        out += [
+            "",
+            f"Evacuation, room-64-64-8, {ev['agents']} agents, exits {ev['exits']}, two fires "
+            f"(one ring every 3 steps), prioritized far_first, leave: {ev['out']} out, mean "
+            f"egress {mean}, worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
         ]
     return out
