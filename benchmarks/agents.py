@@ -249,7 +249,10 @@ def _evacuation(problems: list[str], agents: int = 200) -> dict[str, Any]:
     walls, starts, _ = _instance("room-64-64-8", agents)
     free = [(x, y) for y in range(walls.shape[0]) for x in range(walls.shape[1]) if not walls[y, x]]
     exits = [min(free), max(free), min(free, key=lambda c: (c[1], -c[0]))]
-    fires = [_fire(walls, [(20, 20)], 3), _fire(walls, [(45, 40)], 3)]
+    seeds = [
+        min(free, key=lambda c: abs(c[0] - x) + abs(c[1] - y)) for x, y in ((20, 20), (45, 40))
+    ]
+    fires = [_fire(walls, [seed], 3) for seed in seeds]
     field = np.minimum(np.where(walls, 0, NEVER), np.minimum(*fires)).astype(np.int64)
     safe = [i for i, s in enumerate(starts) if field[s[1], s[0]] > 0]
     problem = make_problem(
@@ -278,6 +281,7 @@ def _evacuation(problems: list[str], agents: int = 200) -> dict[str, Any]:
     return {
         "agents": agents,
         "exits": [list(e) for e in exits],
+        "fires": [list(c) for c in seeds],
         "out": len(egress),
         "mean_egress": sum(egress) / len(egress) if egress else None,
         "worst_egress": max(egress, default=None),
@@ -374,8 +378,8 @@ def markdown(res: dict[str, Any]) -> list[str]:
         mean = "-" if ev["mean_egress"] is None else f"{ev['mean_egress']:.1f}"
         out += [
             "",
-            f"Evacuation, room-64-64-8, {ev['agents']} agents, exits {ev['exits']}, two fires "
-            f"(one ring every 3 steps), prioritized far_first, leave: {ev['out']} out, mean "
-            f"egress {mean}, worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
+            f"Evacuation, room-64-64-8, {ev['agents']} agents, exits {ev['exits']}, fires from "
+            f"{ev['fires']} (one 8-neighbour ring every 3 steps, not through walls), "
+            f"prioritized far_first, leave: {ev['out']} out, mean egress {mean}, worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
         ]
     return out
