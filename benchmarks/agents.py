@@ -380,6 +380,7 @@ def markdown(res: dict[str, Any]) -> list[str]:
             "",
             f"Evacuation, room-64-64-8, {ev['agents']} agents, exits {ev['exits']}, fires from "
             f"{ev['fires']} (one 8-neighbour ring every 3 steps, not through walls), "
-            f"prioritized far_first, leave: {ev['out']} out, mean egress {mean}, worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
+            f"prioritized far_first, leave: {ev['out']} out, mean egress {mean}, "
+            f"worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
         ]
     return out
