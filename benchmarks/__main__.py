@@ -19,6 +19,8 @@ from benchmarks import agents, fronts, growth, paper, static
 from benchmarks.harness import Config, machine_info, write_json
 from benchmarks.report import markdown
 
+LONG = frozenset({"agents"})  # hours at full size: run only when named in --only
+
 SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
     "static": static.run,
     "fronts": fronts.run,
@@ -33,8 +35,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--smoke", action="store_true", help="tiny cases, one run (for CI)")
     parser.add_argument(
         "--only",
-        default=",".join(SECTIONS),
-        help="comma-separated sections: " + ", ".join(SECTIONS),
+        default=None,
+        help="comma-separated sections: "
+        + ", ".join(SECTIONS)
+        + " (default: all; agents only when named, or with --smoke)",
     )
     parser.add_argument(
         "--quick", action="store_true", help="long sections (agents) on a small subset"
@@ -47,7 +51,8 @@ def main(argv: list[str] | None = None) -> int:
         help="put the sections not run now into latest.md from their last JSON",
     )
     args = parser.parse_args(argv)
-    chosen = [s.strip() for s in args.only.split(",") if s.strip()]
+    only = args.only or ",".join(s for s in SECTIONS if args.smoke or s not in LONG)
+    chosen = [s.strip() for s in only.split(",") if s.strip()]
     unknown = [s for s in chosen if s not in SECTIONS]
     if unknown:
         parser.error(f"unknown section(s) {', '.join(unknown)}; choose from {', '.join(SECTIONS)}")

@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks.harness import Config, median_ms, ratio
 from caplan.core import plan, prepare
-from caplan.search import search_cells
+from caplan.search import padded_grid, search_cells
 
 __all__ = ["make_scenario", "run"]
 
@@ -124,15 +124,16 @@ def run(cfg: Config) -> dict[str, Any]:
                 result = plan(scenario)
                 e2e = median_ms(partial(plan, scenario), cfg.repeat)
                 world = prepare(scenario)
-                h = world.heuristic_to(world.scenario.goal)
+                h = world.search_heuristic(world.goal)
+                grid = padded_grid(world.known_field, world.moves)  # once, as the engine does
 
-                def search(w: Any = world, h: Any = h) -> Any:
+                def search(w: Any = world, h: Any = h, grid: Any = grid) -> Any:
                     return search_cells(
-                        w.known_field,
+                        grid,
                         w.moves,
                         h,
-                        w.scenario.start,
-                        w.scenario.goal,
+                        w.start,
+                        w.goal,
                         flowing=True,
                         max_time=w.max_time,
                     )
