@@ -20,6 +20,7 @@ from caplan.registry import discover
 from .errors import install_error_handlers
 from .openapi import install_openapi
 from .routes import ROUTERS
+from .routes.playground import install_playground
 from .service import PlanningPool, Service
 from .settings import Settings, get_settings
 
@@ -75,5 +76,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
     for router in ROUTERS:
         app.include_router(router)
+    install_playground(app)  # GET / and /static: the page, with its own CSP
     install_openapi(app, DESCRIPTION)
     return app

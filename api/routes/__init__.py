@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from . import health, plan, plugins, predict, render
+from . import field, health, limits, plan, plugins, predict, render, scenarios
 
 __all__ = ["ROUTERS"]
 
@@ -17,4 +17,7 @@ ROUTERS: list[APIRouter] = [
     plugins.router,
     health.router,
     render.router,
+    field.router,
+    scenarios.router,
+    limits.router,
 ]
