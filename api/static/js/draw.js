@@ -64,6 +64,7 @@ export class Canvas {
     const spent = performance.now() - began;
     this.frames += 1;
     this.frameMs += (spent - this.frameMs) / Math.min(this.frames, 30);
+    this.canvas.dataset.frameMs = this.frameMs.toFixed(3); // the cost a frame takes, for its test
   }
 
   paintCells(model, t) {

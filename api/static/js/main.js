@@ -485,6 +485,11 @@ async function start() {
   const initial = shared ?? recall() ?? page.examples.find((e) => e.name === "quickstart")?.scenario;
   if (initial) loadScenario(initial);
   else loadModel(page.model);
+  // A share link pasted into this tab changes only the fragment: load what it holds.
+  window.addEventListener("hashchange", async () => {
+    const data = await scenarioFromFragment(location.hash).catch(() => null);
+    if (data) loadScenario(data);
+  });
   document.body.dataset.ready = "true"; // for tests: the page has loaded its plugins and scenario
 }
 

@@ -1,0 +1,112 @@
+"""A real ``caplan serve`` and Debian's Chromium, driven by Playwright, for the playground tests.
+
+Chromium comes from the distribution (``apt-get install chromium``; ``.ci/run`` installs it):
+these machines cannot download Playwright's own browser build. Without it the tests fail and
+say how to install it; they never skip.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import zlib
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+__all__ = [
+    "ARTIFACTS",
+    "CHROMIUM",
+    "CHROMIUM_FLAGS",
+    "REPO",
+    "example",
+    "free_port",
+    "missing_chromium",
+    "serve",
+    "share_fragment",
+]
+
+REPO = Path(__file__).resolve().parents[2]
+ARTIFACTS = REPO / "tests" / "browser" / "artifacts"  # gitignored: screenshots of each run
+CHROMIUM = os.environ.get("CHROMIUM_PATH", "/usr/bin/chromium")
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+def missing_chromium() -> str | None:
+    """Why the browser tests cannot run, or None."""
+    if Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK):
+        return None
+    return (
+        f"no Chromium at {CHROMIUM}: the playground tests need the distribution's browser "
+        "(apt-get update && apt-get install -y chromium; .ci/run does this), "
+        "or set CHROMIUM_PATH to a Chromium binary"
+    )
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextmanager
+def serve(log: Path, env: dict[str, str] | None = None) -> Iterator[str]:
+    """``caplan serve`` on a free loopback port until the block ends; yields its base URL."""
+    port = free_port()
+    cmd = [sys.executable, "-m", "caplan", "serve", "--port", str(port)]
+    with log.open("wb") as out:
+        proc = subprocess.Popen(
+            cmd,
+            env=env if env is not None else dict(os.environ),
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        until = time.monotonic() + 120  # a first start may compile the kernels
+        while True:
+            assert proc.poll() is None, f"caplan serve exited: {log.read_text()}"
+            try:
+                if httpx.get(f"{url}/healthz", timeout=2).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            assert time.monotonic() < until, f"no /healthz: {log.read_text()}"
+            time.sleep(0.1)
+        yield url
+    finally:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def example(name: str) -> dict[str, Any]:
+    data: dict[str, Any] = json.loads((REPO / "api" / "scenarios" / f"{name}.json").read_text())
+    return data
+
+
+def share_fragment(scenario: dict[str, Any]) -> str:
+    """The URL fragment the page's share link makes: zlib deflate, base64url, no padding."""
+    packed = zlib.compress(json.dumps(scenario).encode())
+    return "#z=" + base64.urlsafe_b64encode(packed).decode().rstrip("=")
