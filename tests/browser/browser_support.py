@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+from playwright.sync_api import Browser, Page
 
 __all__ = [
     "ARTIFACTS",
@@ -31,6 +32,7 @@ __all__ = [
     "example",
     "free_port",
     "missing_chromium",
+    "open_page",
     "serve",
     "share_fragment",
 ]
@@ -110,3 +112,26 @@ def share_fragment(scenario: dict[str, Any]) -> str:
     """The URL fragment the page's share link makes: zlib deflate, base64url, no padding."""
     packed = zlib.compress(json.dumps(scenario).encode())
     return "#z=" + base64.urlsafe_b64encode(packed).decode().rstrip("=")
+
+
+def open_page(browser: Browser, url: str, name: str) -> Iterator[Page]:
+    """A page in its own context, failing its test on any script error or CSP violation."""
+    context = browser.new_context(viewport={"width": 1400, "height": 950}, accept_downloads=True)
+    page = context.new_page()
+    problems: list[str] = []
+    page.on("pageerror", lambda exc: problems.append(f"script error: {exc}"))
+    page.on(
+        "console",
+        lambda msg: (
+            problems.append(f"console {msg.type}: {msg.text}")
+            if msg.type == "error" and "Failed to load resource" not in msg.text
+            else None
+        ),
+    )
+    page.goto(url)
+    page.wait_for_selector("body[data-ready=true]", timeout=30_000)
+    yield page
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / f"{name}.png"))
+    context.close()
+    assert not problems, "\n".join(problems)
