@@ -332,3 +332,41 @@ def test_results_download_in_each_format(page: Page, server: str) -> None:
         assert r.status_code == 200
         assert got == r.text, fmt
     assert json.loads(downloaded(page, "download-geojson").read_text())["type"] == "Feature"
+
+
+def test_the_forecast_a_plan_was_made_on(page: Page, server: str) -> None:
+    name = "paper-fig4-four-plus-two"
+    load_example(page, name)
+    run_to_end(page)
+    set_time(page, 0)
+    first = plan(server, example(name))["intervals"][0]
+    known = {
+        **example(name),
+        "events": [e for e in example(name).get("events", []) if e["at"] <= 0],
+    }
+    r = httpx.post(f"{server}/v1/predict", json={"scenario": known, "at": first["horizon"]})
+    forecast = r.json()["occupied"]
+    field, _ = true_field(server, example(name))
+    route = {tuple(c) for c in plan(server, example(name))["trajectory"]} | set(
+        map(tuple, first["plan"])
+    )
+    ahead = [
+        (x, y)
+        for y, row in enumerate(forecast)
+        for x, c in enumerate(row)
+        if c == "@" and field[y, x] > 1 and (x, y) not in route
+    ]
+    clear = [
+        (x, y)
+        for y, row in enumerate(forecast)
+        for x, c in enumerate(row)
+        if c == "." and field[y, x] > first["horizon"] + 5 and (x, y) not in route
+    ]
+    assert ahead and clear
+    assert pixel(page, ahead[0]) == (255, 255, 255)  # not occupied yet at t = 0
+    page.get_by_test_id("show-prediction").check()
+    expect(page.get_by_test_id("legend")).to_contain_text("predicted at the horizon")
+    page.wait_for_timeout(500)
+    tinted = pixel(page, ahead[0])
+    assert tinted != (255, 255, 255) and tinted[2] < tinted[0]  # orange over white
+    assert pixel(page, clear[len(clear) // 2]) == (255, 255, 255)

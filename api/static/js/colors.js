@@ -62,6 +62,7 @@ export const COLOURS = {
   goal: OKABE_ITO.yellow,
   start: OKABE_ITO.bluishGreen,
   surprise: OKABE_ITO.skyBlue,
+  predicted: "rgba(230, 159, 0, 0.35)", // Okabe-Ito orange, see-through: the planner's forecast
   freePacked: packed("#FFFFFF"),
   wallPacked: packed("#1A1A1A"),
 };

@@ -137,7 +137,7 @@ export function dot(ctx, view, c, colour, radius) {
 }
 
 function drawMarker(ctx, view, c, colour, letter) {
-  const size = Math.max(view.cell, 6);
+  const size = Math.max(view.cell, 10);
   const [px, py] = centre(view, c);
   ctx.fillStyle = colour;
   ctx.strokeStyle = COLOURS.ink;

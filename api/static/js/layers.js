@@ -74,3 +74,45 @@ export class CompareLayer {
 }
 
 export { COLOURS };
+
+/**
+ * The map the current plan was made on: what the planner predicted for its horizon, from
+ * what it knew then (the obstacles, and the surprises that had come by the interval's start).
+ * Fetched from POST /v1/predict once per interval and kept.
+ */
+export class PredictionLayer {
+  constructor(fetchPrediction) {
+    this.id = "prediction";
+    this.visible = false;
+    this.fetchPrediction = fetchPrediction; // (interval) => Promise<string[]>
+    this.clear();
+  }
+
+  clear() {
+    this.intervals = [];
+    this.cache = new Map(); // "start:horizon" -> rows, or null while asked
+  }
+
+  draw(ctx, view, t) {
+    if (!this.visible) return;
+    const current = intervalAt(this.intervals, t);
+    if (!current) return;
+    const key = `${current.start_time}:${current.horizon}`;
+    if (!this.cache.has(key)) {
+      this.cache.set(key, null);
+      this.fetchPrediction(current).then((rows) => {
+        this.cache.set(key, rows);
+        this.onReady?.();
+      }, () => this.cache.delete(key));
+      return;
+    }
+    const rows = this.cache.get(key);
+    if (!rows) return;
+    ctx.fillStyle = COLOURS.predicted;
+    rows.forEach((row, y) => {
+      for (let x = 0; x < row.length; x++) {
+        if (row[x] === "@") ctx.fillRect(x * view.cell, y * view.cell, view.cell, view.cell);
+      }
+    });
+  }
+}

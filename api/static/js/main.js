@@ -2,13 +2,13 @@
 // and connect the editors, the live run, the timeline, the comparison and the downloads.
 
 import * as api from "./api.js";
-import { routeColour } from "./colors.js";
+import { COLOURS, routeColour } from "./colors.js";
 import { Canvas } from "./draw.js";
 import { clearErrors, showError } from "./errors.js";
 import { parseEsriAscii, parseMovingAI } from "./files.js";
 import { el } from "./forms.js";
 import { download, jsonBlob, recall, remember, scenarioFromFragment, shareFragment } from "./keep.js";
-import { CompareLayer, RunLayer, intervalAt } from "./layers.js";
+import { CompareLayer, PredictionLayer, RunLayer, intervalAt } from "./layers.js";
 import { Model } from "./model.js";
 import { FALLBACK_PLANNERS, Panels, groupPlugins, plannerRows } from "./panels.js";
 import { Runner } from "./runner.js";
@@ -29,14 +29,23 @@ const page = {
   canvas: new Canvas($("grid")),
   run: new RunLayer(),
   compared: new CompareLayer(),
+  predicted: new PredictionLayer(predictionFor),
 };
-page.canvas.layers.push(page.compared, page.run);
+page.predicted.onReady = () => redraw();
+page.canvas.layers.push(page.predicted, page.compared, page.run);
 page.timeline = new Timeline(() => redraw());
 page.runner = new Runner({ onState: runState, onInterval: runInterval, onResult: runResult, onError: runError });
 page.panels = new Panels(page.groups, edited);
 
 function scenario() {
   return page.model.toScenario();
+}
+
+/** What the planner knew when `interval` began (surprises up to then), predicted at its horizon. */
+async function predictionFor(interval) {
+  const known = scenario();
+  if (known.events) known.events = known.events.filter((e) => e.at <= interval.start_time);
+  return (await api.predict(known, interval.horizon)).occupied;
 }
 
 function busy() {
@@ -110,6 +119,7 @@ async function refreshField() {
 function edited() {
   clearErrors();
   page.run.clear();
+  page.predicted.clear();
   page.compared.runs = [];
   showTable();
   showLegend();
@@ -233,6 +243,7 @@ function runState(state) {
 
 function runInterval(interval) {
   page.run.intervals.push(interval);
+  page.predicted.intervals = page.run.intervals;
   $("replans").textContent = String(page.run.intervals.length);
   page.timeline.setEnd(Math.max(page.timeline.end, page.run.lastTime));
   page.timeline.set(page.run.lastTime); // follow the robot while it runs
@@ -241,6 +252,7 @@ function runInterval(interval) {
 function runResult(result) {
   page.run.result = result;
   page.run.intervals = result.intervals;
+  page.predicted.intervals = result.intervals;
   setReadout({
     status: result.status,
     arrival: result.arrival_time ?? "none",
@@ -261,6 +273,7 @@ function startRun() {
   clearErrors();
   page.timeline.pause();
   page.run.clear();
+  page.predicted.clear();
   page.run.planner = page.model.planner.name ?? "adaptive";
   page.runner.paceMs = Number($("pace").value);
   setReadout({ status: "running" });
@@ -338,6 +351,7 @@ function showLegend() {
     const colour = routeColour(page.run.planner, 0);
     items.push(el("li", {}, swatch(colour), `${page.run.planner}: executed`));
     items.push(el("li", {}, swatch(colour, true), "current plan"));
+    if (page.predicted.visible) items.push(el("li", {}, swatch(COLOURS.predicted), "predicted at the horizon"));
   }
   page.compared.runs.forEach(({ planner }, i) => items.push(el("li", {}, swatch(routeColour(planner, i)), planner)));
   items.push(el("li", { text: "cells: coloured by the time they are reached (viridis, dark = early)" }));
@@ -463,6 +477,11 @@ function wireRun() {
   $("cancel").onclick = () => page.runner.cancel();
   $("pace").onchange = () => (page.runner.paceMs = Number($("pace").value));
   $("compare").onclick = compare;
+  $("show-prediction").onchange = () => {
+    page.predicted.visible = $("show-prediction").checked;
+    showLegend();
+    redraw();
+  };
 }
 
 async function start() {
