@@ -10,7 +10,7 @@ export class Canvas {
     this.ctx = canvas.getContext("2d");
     this.maxPixels = maxPixels;
     this.offscreen = document.createElement("canvas");
-    this.layers = []; // [{id, draw(ctx, view, t)}], drawn in order
+    this.layers = []; // [{id, draw(ctx, view, t, field)}], drawn in order
     this.field = null;
     this.frameMs = 0; // mean cost of a frame, for the fps readout and its test
     this.frames = 0;
@@ -58,7 +58,7 @@ export class Canvas {
     ctx.drawImage(this.offscreen, 0, 0, view.width * view.cell, view.height * view.cell);
     if (view.cell >= 8) this.gridLines();
     drawSeeds(ctx, view, model);
-    for (const layer of this.layers) layer.draw(ctx, view, t);
+    for (const layer of this.layers) layer.draw(ctx, view, t, this.field);
     drawMarker(ctx, view, model.start, COLOURS.start, "S");
     drawMarker(ctx, view, model.goal, COLOURS.goal, "G");
     const spent = performance.now() - began;

@@ -93,7 +93,7 @@ export class PredictionLayer {
     this.cache = new Map(); // "start:horizon" -> rows, or null while asked
   }
 
-  draw(ctx, view, t) {
+  draw(ctx, view, t, field) {
     if (!this.visible) return;
     const current = intervalAt(this.intervals, t);
     if (!current) return;
@@ -108,10 +108,12 @@ export class PredictionLayer {
     }
     const rows = this.cache.get(key);
     if (!rows) return;
+    // Only what is still to come: cells occupied by t already show their own colour.
+    const taken = (x, y) => field && field.times[y * view.width + x] <= t;
     ctx.fillStyle = COLOURS.predicted;
     rows.forEach((row, y) => {
       for (let x = 0; x < row.length; x++) {
-        if (row[x] === "@") ctx.fillRect(x * view.cell, y * view.cell, view.cell, view.cell);
+        if (row[x] === "@" && !taken(x, y)) ctx.fillRect(x * view.cell, y * view.cell, view.cell, view.cell);
       }
     });
   }
