@@ -370,3 +370,55 @@ def test_the_forecast_a_plan_was_made_on(page: Page, server: str) -> None:
     tinted = pixel(page, ahead[0])
     assert tinted != (255, 255, 255) and tinted[2] < tinted[0]  # orange over white
     assert pixel(page, clear[len(clear) // 2]) == (255, 255, 255)
+
+
+def click_cell(page: Page, cell: Cell, shift: bool = False) -> None:
+    x, y = cell_point(page, cell)
+    if shift:
+        page.keyboard.down("Shift")
+    page.mouse.click(x, y)
+    if shift:
+        page.keyboard.up("Shift")
+
+
+def test_editing_obstacles_events_goal_and_size(page: Page, server: str) -> None:
+    load_example(page, "quickstart")
+    page.get_by_test_id("tool-obstacle").check()
+    click_cell(page, (3, 3))
+    click_cell(page, (4, 3), shift=True)  # a second seed cell of the new, selected obstacle
+    rate = page.get_by_test_id("obstacle-1-rate")
+    rate.fill("0.5")
+    rate.press("Tab")
+    page.get_by_test_id("event-at").fill("5")
+    page.get_by_test_id("tool-surprise").check()
+    click_cell(page, (15, 5))
+    page.get_by_test_id("event-at").fill("8")
+    page.get_by_test_id("tool-move-goal").check()
+    click_cell(page, (18, 8))
+    page.get_by_test_id("tool-wall").check()
+    gx, gy = cell_point(page, (18, 1))  # the goal: dragged, not painted over
+    tx, ty = cell_point(page, (17, 3))
+    page.mouse.move(gx, gy)
+    page.mouse.down()
+    page.mouse.move(tx, ty, steps=10)
+    page.mouse.up()
+    scenario = downloaded_json(page, "download-scenario")
+    added = scenario["obstacles"][1]
+    assert added["cells"] == [[3, 3], [4, 3]] and added["rate"] == 0.5
+    surprise, move = scenario["events"]
+    assert surprise["at"] == 5 and surprise["type"] == "add_obstacle"
+    assert surprise["obstacle"]["cells"] == [[15, 5]]
+    assert move == {"at": 8, "type": "move_goal", "goal": [18, 8]}
+    assert scenario["goal"] == [17, 3]
+    want = plan(server, scenario)
+    run_to_end(page)
+    expect(page.get_by_test_id("status")).to_have_text(want["status"])
+    expect(page.get_by_test_id("arrival")).to_have_text(str(want["arrival_time"] or "none"))
+    page.locator("#grid-box > summary").click()  # open the Grid section
+    page.get_by_test_id("grid-width").fill("30")
+    page.get_by_test_id("grid-height").fill("12")
+    page.get_by_test_id("resize").click()
+    resized = downloaded_json(page, "download-scenario")
+    walls = resized["grid"].get("walls")
+    width = len(walls[0]) if walls else resized["grid"]["width"]
+    assert width == 30 and resized["obstacles"] == scenario["obstacles"]

@@ -117,6 +117,7 @@ async function refreshField() {
 
 /** After any change of the scenario: forget old results, keep it, refresh the field. */
 function edited() {
+  if (busy()) page.runner.cancel(); // the run was for a scenario that no longer is
   clearErrors();
   page.run.clear();
   page.predicted.clear();
