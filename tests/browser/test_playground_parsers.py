@@ -114,3 +114,51 @@ def test_field_colours_are_the_pngs(js: Page) -> None:
         times = np.array([0, 1, end // 3, end // 2, end - 1, end, end + 5])
         assert [tuple(c) for c in answer["palette"]] == field_palette(end), end
         assert answer["bands"] == band_of(times, end).tolist(), end
+
+
+def test_planners_come_from_the_planners_group_when_listed(js: Page) -> None:
+    names = js.evaluate(
+        """async () => {
+            const { plannerRows } = await import('/static/js/panels.js');
+            const row = (name) => ({ group: 'caplan.planners', name, status: 'ok' });
+            return [
+                plannerRows({}).map((r) => r.name),
+                plannerRows({ 'caplan.planners': [row('adaptive'), row('cbs')] })
+                    .map((r) => r.name),
+            ];
+        }"""
+    )
+    assert names == [["adaptive", "exact_time", "exact_length"], ["adaptive", "cbs"]]
+
+
+def test_the_run_state_machine_refuses_what_a_state_does_not_take(js: Page) -> None:
+    trace = js.evaluate(
+        """async () => {
+            const { RunState } = await import('/static/js/state.js');
+            const seen = [];
+            const m = new RunState((next, before, event) =>
+                seen.push(`${before}-${event}->${next}`));
+            const tried = ['pause', 'run', 'run', 'pause', 'finish', 'resume', 'finish', 'cancel',
+                           'run', 'cancel', 'resume', 'run', 'fail', 'pause'];
+            const accepted = tried.map((e) => m.send(e));
+            return { accepted, seen, state: m.state };
+        }"""
+    )
+    assert trace["accepted"] == [
+        False,
+        True,
+        False,
+        True,
+        False,
+        True,
+        True,
+        False,
+        True,
+        True,
+        False,
+        True,
+        True,
+        False,
+    ]
+    assert trace["seen"][0] == "idle-run->running"
+    assert trace["state"] == "failed"

@@ -288,9 +288,12 @@ function startRun() {
 
 function buildCompareChoices() {
   const rows = plannerRows(page.groups).filter((r) => r.status === "ok");
+  // The paper's three are ticked when the service has them; otherwise the first three listed.
+  const classic = rows.filter((r) => FALLBACK_PLANNERS.includes(r.name));
+  const ticked = new Set((classic.length ? classic : rows).slice(0, MAX_COMPARED).map((r) => r.name));
   $("compare-choices").replaceChildren(
-    ...rows.map((r, i) => el("label", { class: "choice" },
-      el("input", { type: "checkbox", value: r.name, checked: i < MAX_COMPARED, "data-testid": `compare-${r.name}` }),
+    ...rows.map((r) => el("label", { class: "choice" },
+      el("input", { type: "checkbox", value: r.name, checked: ticked.has(r.name), "data-testid": `compare-${r.name}` }),
       ` ${r.name} `)),
   );
 }
