@@ -422,3 +422,11 @@ def test_editing_obstacles_events_goal_and_size(page: Page, server: str) -> None
     walls = resized["grid"].get("walls")
     width = len(walls[0]) if walls else resized["grid"]["width"]
     assert width == 30 and resized["obstacles"] == scenario["obstacles"]
+
+
+def test_a_bad_map_file_is_a_clear_error(page: Page, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.map"
+    bad.write_text("type octile\nheight 2\nwidth 3\nmap\n...\n.x.\n")
+    page.get_by_test_id("open-map").set_input_files(str(bad))
+    expect(page.get_by_test_id("error")).to_contain_text("row 1, column 1")
+    expect(page.get_by_test_id("error")).to_contain_text("INVALID_FILE")

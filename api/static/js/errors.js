@@ -36,6 +36,7 @@ export function controlFor(field) {
 
 /** Show `error` ({code, message, field}) in the error box and beside its control. */
 export function showError(error) {
+  // A bug of the page itself, not an answer of the service: keep its stack for whoever debugs.
   if (error instanceof Error && !error.code) console.error(error.stack);
   clearErrors();
   const { code = "ERROR", message = String(error), field = null } = error || {};

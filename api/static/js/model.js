@@ -11,6 +11,7 @@ const EDITED = new Set([
 export class ModelError extends Error {
   constructor(message, field = null) {
     super(message);
+    this.code = "INVALID_FILE"; // found by the page's own reading, before the service sees it
     this.field = field;
   }
 }
