@@ -73,7 +73,6 @@ export class CompareLayer {
   }
 }
 
-export { COLOURS };
 
 /**
  * The map the current plan was made on: what the planner predicted for its horizon, from

@@ -1,7 +1,7 @@
 // The side panel's editors, rebuilt from the model when it changes shape (an obstacle added,
 // a scenario loaded). Each control writes straight into the model and calls `edited()`.
 
-import { el, pluginPicker, schemaForm, splitSpec } from "./forms.js";
+import { el, pluginPicker, schemaForm } from "./forms.js";
 
 export const FALLBACK_PLANNERS = ["adaptive", "exact_time", "exact_length"];
 
@@ -205,4 +205,3 @@ function pick(object, keys) {
   return out;
 }
 
-export { splitSpec };
