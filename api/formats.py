@@ -67,7 +67,9 @@ def choose(fmt: str | None, accept: str | None) -> str:
                 code="INVALID_REQUEST",
             )
         return fmt
-    by_media = {media.lower(): name for name, media in formats.items()}
+    by_media: dict[str, str] = {}
+    for name, media in formats.items():  # first name per media type: json, not ros-path
+        by_media.setdefault(media.lower(), name)
     for media in _accepted(accept or ""):
         if media in by_media:
             return by_media[media]

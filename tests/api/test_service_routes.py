@@ -141,6 +141,16 @@ async def test_format_csv_through_query_and_accept(make_client: ClientFactory) -
     assert fallback.headers["content-type"] == "application/json"
 
 
+async def test_accept_json_is_the_result_not_the_ros_path(make_client: ClientFactory) -> None:
+    # ros-path is application/json too: asking for JSON must still give the result itself.
+    async with make_client() as client:
+        r = await client.post(
+            "/v1/plan", headers={"Accept": "application/json"}, json=example("quickstart")
+        )
+    assert r.status_code == 200
+    assert r.json()["status"] == "reached" and "trajectory" in r.json()
+
+
 async def test_cors_is_off_by_default_and_on_when_configured(make_client: ClientFactory) -> None:
     preflight = {
         "Origin": "https://fleet.example",
