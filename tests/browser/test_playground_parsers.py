@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from playwright.sync_api import Browser, Page
 
-from caplan.esri import Raster, format_esri_ascii, parse_esri_ascii
-from caplan.grid import read_movingai_map
+from caplan.io.esri import Raster, format_esri_ascii, parse_esri_ascii
+from caplan.io.movingai import read_movingai_map
 from caplan.render.style import band_of, field_palette
 
 MAPS = sorted((REPO / "data" / "movingai").glob("*.map"))
