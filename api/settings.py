@@ -36,6 +36,7 @@ class Settings(BaseSettings):
     max_events: int = Field(default=1_000, ge=0, description="most events in a scenario")
     max_hazards: int = Field(default=16, ge=0, description="most hazard rasters in a scenario")
     max_time: int = Field(default=1_000_000, ge=1, description="largest limits.max_time accepted")
+    max_members: int = Field(default=100, ge=1, description="most ensemble members (K) accepted")
     max_body_bytes: int = Field(default=8 * 1024 * 1024, ge=1, description="largest request body")
     max_json_depth: int = Field(default=32, ge=2, description="deepest JSON nesting accepted")
     plan_timeout_s: float = Field(default=10.0, gt=0, description="deadline of one request, s")
@@ -58,6 +59,7 @@ class Settings(BaseSettings):
             max_events=self.max_events,
             max_hazards=self.max_hazards,
             max_time=self.max_time,
+            max_members=self.max_members,
         )
 
     def registry_options(self) -> RegistryOptions:

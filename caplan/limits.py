@@ -14,3 +14,4 @@ class InputLimits:
     max_events: int = 1_000
     max_hazards: int = 16
     max_time: int = 1_000_000
+    max_members: int = 100  # ensemble members K (each is a field of the grid's size)

@@ -33,11 +33,23 @@ class Interval(BaseModel):
 class Collision(BaseModel):
     time: int
     cell: Cell
+    member: int | None = Field(
+        default=None, description="the ensemble member whose world it happens in (0 alone)"
+    )
 
 
 class Verified(BaseModel):
     collision_free: bool
     first_collision: Collision | None = None
+    min_margin: int | None = Field(
+        default=None,
+        description="least T_true(c) - t - 1 over the cells checked along the trajectory, on "
+        "the earliest member at each cell; null when none of them is ever occupied (SPEC 9)",
+    )
+    members_safe: int | None = Field(
+        default=None, description="how many members' true worlds the trajectory survives"
+    )
+    survival: float | None = Field(default=None, description="members_safe / K (SPEC 10)")
 
 
 class Stats(BaseModel):

@@ -179,19 +179,31 @@ class Grid(_Model):
         return self.height, self.width
 
 
+Rate = Annotated[float, Field(gt=0, le=MAX_RATE, allow_inf_nan=False)]
+Step = Annotated[int, Field(ge=0, le=MAX_STEPS)]
+Raster = list[list[float | None]]
+
+
 class Obstacle(_Model):
-    """An obstacle that spreads like a cellular automaton from its seed cells."""
+    """An obstacle that spreads like a cellular automaton from its seed cells.
+
+    In an ensemble (SPEC section 10) ``rate`` and ``appears_at`` may each be a list with one
+    value per member.
+    """
 
     id: str | None = Field(default=None, description="defaults to the obstacle's list position")
     cells: list[Cell] = Field(min_length=1, description="the seed, any shape")
-    rate: float = Field(
-        gt=0,
-        le=MAX_RATE,
-        allow_inf_nan=False,
-        description="neighbourhood steps per time step, taken as the exact decimal written",
+    rate: Rate | list[Rate] = Field(
+        union_mode="left_to_right",
+        description="neighbourhood steps per time step, taken as the exact decimal written; "
+        "in an ensemble, a list of one rate per member",
     )
     neighborhood: PluginSpec = Field(default_factory=lambda: _spec("moore"))
-    appears_at: int = Field(default=0, ge=0, le=MAX_STEPS)
+    appears_at: Step | list[Step] = Field(
+        default=0,
+        union_mode="left_to_right",
+        description="first time step of the seed; in an ensemble, a list of one per member",
+    )
     max_extent: int | None = Field(default=None, ge=0, le=MAX_STEPS)
     through_walls: bool = True
 
@@ -219,61 +231,107 @@ def rate_fraction(rate: float) -> Fraction:
     return Fraction(repr(float(rate)))
 
 
+def _check_raster(rows: Raster, what: str) -> Raster:
+    """A rectangular raster of arrival times >= 0 (None = never reached)."""
+    if not rows:
+        raise PydanticCustomError(
+            "invalid_hazard", "{what} must have at least one row", {"what": what}
+        )
+    width = len(rows[0])
+    for y, row in enumerate(rows):
+        if len(row) != width:
+            raise PydanticCustomError(
+                "invalid_hazard",
+                "{what} row {row} has {got} values, expected {want} like row 0",
+                {"what": what, "row": y, "got": len(row), "want": width},
+            )
+        for x, v in enumerate(row):
+            if v is not None and not (math.isfinite(v) and v >= 0):
+                raise PydanticCustomError(
+                    "invalid_hazard",
+                    "{what} row {row}, column {col} is {value}; arrival times are >= 0 "
+                    "(use null for never reached)",
+                    {"what": what, "row": y, "col": x, "value": v},
+                )
+    return rows
+
+
+def _check_raster_steps(rows: Raster, per_step: float, what: str) -> None:
+    # arrival / per_step becomes an int64 step; a huge quotient would wrap around.
+    cap = MAX_STEPS * per_step
+    if max((abs(v) for row in rows for v in row if v is not None), default=0) <= cap:
+        return
+    for y, row in enumerate(rows):
+        for x, v in enumerate(row):
+            if v is not None and abs(v) > cap:
+                raise PydanticCustomError(
+                    "invalid_hazard",
+                    "{what} row {row}, column {col} is {value}, which at per_step "
+                    "{per_step} is more than {cap} steps away; use null for never",
+                    {
+                        "what": what,
+                        "row": y,
+                        "col": x,
+                        "value": v,
+                        "per_step": per_step,
+                        "cap": MAX_STEPS,
+                    },
+                )
+
+
 class Hazard(_Model):
-    """An occupancy time given directly (fire arrival, flood inundation), in the model's unit."""
+    """An occupancy time given directly (fire arrival, flood inundation), in the model's unit.
+
+    ``arrival`` is one raster; in an ensemble ``members`` gives one raster per member instead.
+    """
 
     id: str | None = None
-    arrival: list[list[float | None]] = Field(min_length=1)
+    arrival: Raster | None = Field(default=None, min_length=1)
+    members: list[Raster] | None = Field(
+        default=None, min_length=1, description="in an ensemble: one arrival raster per member"
+    )
     per_step: float = Field(gt=0, allow_inf_nan=False, description="model units per time step")
 
     @field_validator("arrival")
     @classmethod
-    def _rectangular(cls, rows: list[list[float | None]]) -> list[list[float | None]]:
-        width = len(rows[0])
-        for y, row in enumerate(rows):
-            if len(row) != width:
-                raise PydanticCustomError(
-                    "invalid_hazard",
-                    "arrival row {row} has {got} values, expected {want} like row 0",
-                    {"row": y, "got": len(row), "want": width},
-                )
-            for x, v in enumerate(row):
-                if v is not None and not (math.isfinite(v) and v >= 0):
-                    raise PydanticCustomError(
-                        "invalid_hazard",
-                        "arrival row {row}, column {col} is {value}; arrival times are >= 0 "
-                        "(use null for never reached)",
-                        {"row": y, "col": x, "value": v},
-                    )
-        return rows
+    def _rectangular(cls, rows: Raster | None) -> Raster | None:
+        return None if rows is None else _check_raster(rows, "arrival")
+
+    @field_validator("members")
+    @classmethod
+    def _members_rectangular(cls, members: list[Raster] | None) -> list[Raster] | None:
+        if members is None:
+            return None
+        for i, rows in enumerate(members):
+            _check_raster(rows, f"member {i}")
+        return members
 
     @model_validator(mode="after")
     def _steps_in_range(self) -> Hazard:
-        # arrival / per_step becomes an int64 step; a huge quotient would wrap around.
-        cap = MAX_STEPS * self.per_step
-        if max((abs(v) for row in self.arrival for v in row if v is not None), default=0) <= cap:
-            return self
-        for y, row in enumerate(self.arrival):
-            for x, v in enumerate(row):
-                if v is not None and abs(v) > cap:
-                    raise PydanticCustomError(
-                        "invalid_hazard",
-                        "arrival row {row}, column {col} is {value}, which at per_step "
-                        "{per_step} is more than {cap} steps away; use null for never",
-                        {
-                            "row": y,
-                            "col": x,
-                            "value": v,
-                            "per_step": self.per_step,
-                            "cap": MAX_STEPS,
-                        },
-                    )
+        if (self.arrival is None) == (self.members is None):
+            raise PydanticCustomError(
+                "invalid_hazard", "give either arrival (one raster) or members (one per member)"
+            )
+        for what, rows in self.rasters_named():
+            _check_raster_steps(rows, self.per_step, what)
         return self
+
+    def rasters_named(self) -> list[tuple[str, Raster]]:
+        """Each raster with its name in messages: ``arrival``, or ``member i``."""
+        if self.arrival is not None:
+            return [("arrival", self.arrival)]
+        return [(f"member {i}", rows) for i, rows in enumerate(self.members or [])]
 
 
 class Robot(_Model):
     neighborhood: PluginSpec = Field(default_factory=lambda: _spec("moore"))
     corner_cutting: bool = False
+    margin: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_STEPS,
+        description="time steps the robot keeps ahead of everything that spreads (SPEC 9)",
+    )
 
 
 class AddObstacleEvent(_Model):
@@ -305,6 +363,13 @@ class PlannerSpec(_Model):
     )
     step_policy: PluginSpec = Field(default_factory=lambda: _spec("paper"))
     allow_inadmissible: bool = False
+    confidence: float = Field(
+        default=1.0,
+        gt=0,
+        le=1,
+        allow_inf_nan=False,
+        description="q: plan on T_q, safe cell by cell in at least ceil(q K) members (SPEC 10)",
+    )
 
 
 class Limits(_Model):
@@ -316,6 +381,9 @@ class Scenario(_Model):
 
     name: str | None = None
     description: str | None = None
+    ensemble: int = Field(
+        default=1, ge=1, description="K: the number of member worlds (SPEC section 10)"
+    )
     grid: Grid
     start: Cell
     goal: Cell
@@ -339,17 +407,52 @@ class Scenario(_Model):
                 event.obstacle.id = f"event{i}"
         return self
 
+    @model_validator(mode="after")
+    def _members_match(self) -> Scenario:
+        for where, count in self.member_lists():
+            if count != self.ensemble:
+                raise PydanticCustomError(
+                    "ensemble_length",
+                    "{field} has {got} values but ensemble is {k}: give one per member",
+                    {"field": where, "got": count, "k": self.ensemble},
+                )
+        return self
+
+    def member_lists(self) -> list[tuple[str, int]]:
+        """Every per-member list in the scenario: its field and its length."""
+        found: list[tuple[str, int]] = []
+        obstacles = [(f"obstacles[{i}]", o) for i, o in enumerate(self.obstacles)]
+        obstacles += [
+            (f"events[{i}].obstacle", e.obstacle)
+            for i, e in enumerate(self.events)
+            if isinstance(e, AddObstacleEvent)
+        ]
+        for where, ob in obstacles:
+            for name in ("rate", "appears_at"):
+                value = getattr(ob, name)
+                if isinstance(value, list):
+                    found.append((f"{where}.{name}", len(value)))
+        for i, hz in enumerate(self.hazards):
+            if hz.members is not None:
+                found.append((f"hazards[{i}].members", len(hz.members)))
+        return found
+
 
 _EVENT_TAGS = frozenset({"add_obstacle", "move_goal"})
+# The branches of "one value or one per member" (rate, appears_at), as pydantic tags them.
+_SCALAR_TAGS = frozenset({"constrained-float", "constrained-int"})
+_LIST_TAGS = frozenset({f"list[{tag}]" for tag in _SCALAR_TAGS})
 
 
 def _user_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
-    """The path as the user wrote it: a discriminated union adds its tag to the path
-    (``events[0].move_goal.at``), which is not a key of the input."""
+    """The path as the user wrote it: a union adds its tag to the path
+    (``events[0].move_goal.at``, ``obstacles[0].rate.constrained-float``), which is not a key
+    of the input."""
     return tuple(
         part
         for i, part in enumerate(loc)
-        if not (
+        if part not in _SCALAR_TAGS | _LIST_TAGS
+        and not (
             i >= 2
             and loc[i - 2] == "events"
             and isinstance(loc[i - 1], int)
@@ -358,8 +461,20 @@ def _user_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
     )
 
 
+def _wrong_branch(err: Any) -> bool:
+    """An error of the union branch the input's shape did not choose: a scalar tried as a
+    list, or a list tried as one value. The other branch's error is the one that helps."""
+    tags = [part for part in err["loc"] if isinstance(part, str)]
+    if any(tag in _LIST_TAGS for tag in tags):
+        return bool(err["type"] == "list_type")
+    if any(tag in _SCALAR_TAGS for tag in tags):
+        return isinstance(err.get("input"), list)
+    return False
+
+
 def _describe(err: Any) -> dict[str, Any]:
-    field = format_loc(_user_loc(tuple(err["loc"])))
+    named = (err.get("ctx") or {}).get("field")  # a cross-field check names its field itself
+    field = named or format_loc(_user_loc(tuple(err["loc"])))
     detail: dict[str, Any] = {"field": field or None, "message": err["msg"], "type": err["type"]}
     if "input" in err and not isinstance(err["input"], dict | list):
         detail["value"] = err["input"]
@@ -380,7 +495,10 @@ def load_scenario(data: Scenario | dict[str, Any]) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        details = [_describe(e) for e in exc.errors(include_url=False)]
+        errors = exc.errors(include_url=False)
+        details = [_describe(e) for e in errors if not _wrong_branch(e)] or [
+            _describe(e) for e in errors
+        ]
         first = details[0]
         code = None
         if first["field"] == "planner.name" and first["type"] == "literal_error":

@@ -1,60 +1,140 @@
 """The safety verdict: a trajectory checked against the true world, surprises included.
 
-It reads nothing the planner computed except the trajectory itself: the occupancy-time field it
-is given is built from every obstacle and every event, and the robot's moves from its scenario.
+It reads nothing the planner computed except the trajectory itself: the occupancy-time fields it
+is given are built from every obstacle and every event (one per ensemble member), and the
+robot's moves from its scenario.
+
+Every check is about (t, c) pairs: the cell the robot stands on at each t and, for a unit
+diagonal move into t without corner cutting, the two side cells (SPEC section 3). A pair is a
+collision when ``T(c) <= t``; its margin is ``T(c) - t - 1`` (SPEC section 9).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
+from caplan.field import NEVER
 from caplan.result import Collision, Verified
 from caplan.scenario import Cell
 
-__all__ = ["first_collision", "illegal_move", "verify"]
+__all__ = [
+    "CheckedPairs",
+    "checked_pairs",
+    "first_collision",
+    "illegal_move",
+    "interval_margins",
+    "min_margin",
+    "verify",
+    "verify_members",
+]
 
 IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class CheckedPairs:
+    """The (t, c) pairs SPEC section 3 asks to be free, in the order a collision is reported:
+    by time, then the cell stood on, then the side cells (x-side first)."""
+
+    time: IntArray
+    x: IntArray
+    y: IntArray
+
+
+def checked_pairs(trajectory: Sequence[Cell], corner_cutting: bool) -> CheckedPairs:
+    """Every (t, c) the rules check for ``trajectory`` (vectorised: paths can be long)."""
+    pts = np.asarray(trajectory, dtype=np.int64).reshape(-1, 2)
+    times = np.arange(len(pts), dtype=np.int64)
+    t_parts, x_parts, y_parts = [times], [pts[:, 0]], [pts[:, 1]]
+    if not corner_cutting and len(pts) > 1:
+        step = np.diff(pts, axis=0)
+        diag = np.flatnonzero((np.abs(step[:, 0]) == 1) & (np.abs(step[:, 1]) == 1))
+        prev = pts[diag]
+        t_parts += [diag + 1, diag + 1]
+        x_parts += [prev[:, 0] + step[diag, 0], prev[:, 0]]
+        y_parts += [prev[:, 1], prev[:, 1] + step[diag, 1]]
+    t = np.concatenate(t_parts)
+    kind = np.concatenate([np.full(len(p), i, dtype=np.int64) for i, p in enumerate(t_parts)])
+    order = np.lexsort((kind, t))
+    return CheckedPairs(t[order], np.concatenate(x_parts)[order], np.concatenate(y_parts)[order])
+
+
+def _times_at(pairs: CheckedPairs, fields: IntArray) -> IntArray:
+    """T of every member at every pair, shape (members, pairs); off the grid counts as 0."""
+    _, height, width = fields.shape
+    inside = (pairs.x >= 0) & (pairs.x < width) & (pairs.y >= 0) & (pairs.y < height)
+    out = np.zeros((fields.shape[0], len(pairs.time)), dtype=np.int64)
+    out[:, inside] = fields[:, pairs.y[inside], pairs.x[inside]]
+    return out
+
+
+def _stacked(fields: IntArray | Sequence[IntArray]) -> IntArray:
+    arr = np.asarray(fields, dtype=np.int64)
+    return arr[np.newaxis] if arr.ndim == 2 else arr
+
+
+def _least_margin(times_at: IntArray, pairs: CheckedPairs) -> int | None:
+    """min of T - t - 1 over pairs ever occupied, on the earliest member at each pair."""
+    earliest = times_at.min(axis=0)
+    occupied = earliest < NEVER
+    if not occupied.any():
+        return None
+    return int((earliest[occupied] - pairs.time[occupied] - 1).min())
+
+
+def _collisions(times_at: IntArray, pairs: CheckedPairs) -> list[Collision | None]:
+    """Each member's first collision (None where it survives)."""
+    hit = times_at <= pairs.time
+    out: list[Collision | None] = []
+    for member, row in enumerate(hit):
+        where = np.flatnonzero(row)
+        if where.size == 0:
+            out.append(None)
+            continue
+        i = int(where[0])
+        cell = (int(pairs.x[i]), int(pairs.y[i]))
+        out.append(Collision(time=int(pairs.time[i]), cell=cell, member=member))
+    return out
 
 
 def first_collision(
     trajectory: Sequence[Cell], true_field: IntArray, corner_cutting: bool
 ) -> Collision | None:
-    """The first (time, cell) where the robot stands on, or cuts the corner of, an occupied cell.
+    """The first (time, cell) where the robot stands on, or cuts the corner of, an occupied cell."""
+    pairs = checked_pairs(trajectory, corner_cutting)
+    return _collisions(_times_at(pairs, _stacked(true_field)), pairs)[0]
 
-    Vectorised over the whole trajectory: the check runs on every result, paths can be long.
-    """
-    height, width = true_field.shape
-    pts = np.asarray(trajectory, dtype=np.int64).reshape(-1, 2)
-    times = np.arange(len(pts), dtype=np.int64)
 
-    def occupied(xs: IntArray, ys: IntArray) -> npt.NDArray[np.bool_]:
-        inside = (xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)
-        hit: npt.NDArray[np.bool_] = ~inside
-        hit[inside] = true_field[ys[inside], xs[inside]] <= times[inside]
-        return hit
+def min_margin(
+    trajectory: Sequence[Cell], fields: IntArray | Sequence[IntArray], corner_cutting: bool
+) -> int | None:
+    """``verified.min_margin`` of ``trajectory`` against one field or a stack of member fields."""
+    pairs = checked_pairs(trajectory, corner_cutting)
+    return _least_margin(_times_at(pairs, _stacked(fields)), pairs)
 
-    # Standing on an occupied cell at t; for a unit diagonal move into t, a side cell occupied.
-    stand = occupied(pts[:, 0], pts[:, 1])
-    side_a = np.zeros(len(pts), dtype=np.bool_)
-    side_b = np.zeros(len(pts), dtype=np.bool_)
-    if not corner_cutting and len(pts) > 1:
-        step = np.vstack([np.zeros((1, 2), dtype=np.int64), np.diff(pts, axis=0)])
-        diag = (np.abs(step[:, 0]) == 1) & (np.abs(step[:, 1]) == 1)
-        prev = np.vstack([pts[:1], pts[:-1]])
-        side_a = diag & occupied(prev[:, 0] + step[:, 0], prev[:, 1])
-        side_b = diag & occupied(prev[:, 0], prev[:, 1] + step[:, 1])
-    bad = np.flatnonzero(stand | side_a | side_b)
-    if bad.size == 0:
-        return None
-    t = int(bad[0])
-    x, y = int(pts[t, 0]), int(pts[t, 1])
-    if not stand[t]:
-        px, py = int(pts[t - 1, 0]), int(pts[t - 1, 1])
-        x, y = (x, py) if side_a[t] else (px, y)
-    return Collision(time=t, cell=(x, y))
+
+def interval_margins(
+    trajectory: Sequence[Cell],
+    fields: IntArray | Sequence[IntArray],
+    corner_cutting: bool,
+    spans: Sequence[tuple[int, int]],
+) -> list[int | None]:
+    """The least margin over the pairs at times ``begin < t <= end`` of each span ``(begin,
+    end)`` (the moves an interval executed); None where none of them is ever occupied."""
+    pairs = checked_pairs(trajectory, corner_cutting)
+    earliest = _times_at(pairs, _stacked(fields)).min(axis=0)
+    margin = np.where(earliest < NEVER, earliest - pairs.time - 1, NEVER)
+    # pairs are sorted by time: each span is one slice
+    out: list[int | None] = []
+    for begin, end in spans:
+        lo, hi = np.searchsorted(pairs.time, [begin + 1, end + 1])
+        least = int(margin[lo:hi].min()) if hi > lo else int(NEVER)
+        out.append(None if least >= NEVER else least)
+    return out
 
 
 def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
@@ -67,6 +147,29 @@ def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
     return None
 
 
+def verify_members(
+    trajectory: Sequence[Cell], member_fields: IntArray | Sequence[IntArray], corner_cutting: bool
+) -> Verified:
+    """The verdict against every member's true world (SPEC section 10); one field is K = 1.
+
+    ``first_collision`` is the earliest over members (the lowest member on a tie).
+    """
+    fields = _stacked(member_fields)
+    pairs = checked_pairs(trajectory, corner_cutting)
+    times_at = _times_at(pairs, fields)
+    hits = _collisions(times_at, pairs)
+    found = [h for h in hits if h is not None]
+    first = min(found, key=lambda h: (h.time, h.member)) if found else None
+    safe = len(hits) - len(found)
+    return Verified(
+        collision_free=not found,
+        first_collision=first,
+        min_margin=_least_margin(times_at, pairs),
+        members_safe=safe,
+        survival=safe / len(hits),
+    )
+
+
 def verify(trajectory: Sequence[Cell], true_field: IntArray, corner_cutting: bool) -> Verified:
-    hit = first_collision(trajectory, true_field, corner_cutting)
-    return Verified(collision_free=hit is None, first_collision=hit)
+    """The verdict against one true world (an ensemble of one)."""
+    return verify_members(trajectory, true_field, corner_cutting)
