@@ -22,7 +22,7 @@ from caplan.plugin import StepContext, StepDecision, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import SearchOutcome, search_cells, search_labels
-from caplan.verify import verify
+from caplan.verify import verify_members
 from caplan.world import World
 
 __all__ = ["IntervalCallback", "run"]
@@ -272,8 +272,10 @@ class _Run:
             path_length=length,
             trajectory=self.trajectory,
             intervals=self.intervals,
-            verified=verify(
-                self.trajectory, self.world.true_field, self.world.scenario.robot.corner_cutting
+            verified=verify_members(
+                self.trajectory,
+                self.world.member_true_fields,
+                self.world.scenario.robot.corner_cutting,
             ),
             stats=Stats(
                 planning_ms=self.planning_s * 1000.0,

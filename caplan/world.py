@@ -14,6 +14,12 @@ from typing import Any, Literal, cast
 import numpy as np
 import numpy.typing as npt
 
+from caplan.ensemble import (
+    check_members,
+    confidence_field,
+    member_fields,
+    member_models,
+)
 from caplan.errors import BrokenPluginError, LimitExceeded, ScenarioError
 from caplan.field import (
     NEVER,
@@ -66,7 +72,7 @@ class World:
     known_obstacles: list[ObstacleModel]
     known_field: IntArray  # T of what the planner knows at t = 0
     hazard_field: IntArray | None  # T of the hazard rasters alone
-    true_field: IntArray  # T of everything, surprises included (for verification)
+    true_field: IntArray  # T of everything, surprises included (T_q of it in an ensemble)
     arrivals: list[ObstacleArrival]
     goal_changes: list[GoalChange]
     moves: Moves
@@ -76,6 +82,8 @@ class World:
     cost_kind: CostKind
     step_policy: StepPolicyPlugin | None
     max_time: int
+    # (K, H, W): each member's T of everything, surprises included (for verification)
+    member_true_fields: IntArray = field(default_factory=lambda: np.zeros((0, 0, 0), np.int64))
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
 
     @property
@@ -186,12 +194,16 @@ def _obstacle(
     if hood is None:
         hood = hoods[key] = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
     assert obstacle.id is not None
+    # In an ensemble the model stands for the fastest, earliest member (what a step policy
+    # sees); caplan.ensemble.member_models gives each member's own.
+    rates = obstacle.rate if isinstance(obstacle.rate, list) else [obstacle.rate]
+    times = obstacle.appears_at if isinstance(obstacle.appears_at, list) else [obstacle.appears_at]
     return ObstacleModel(
         id=obstacle.id,
         seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
-        rate=rate_fraction(obstacle.rate),
+        rate=max(rate_fraction(r) for r in rates),
         neighborhood=hood,
-        appears_at=obstacle.appears_at if appears_at is None else appears_at,
+        appears_at=min(times) if appears_at is None else appears_at,
         max_extent=obstacle.max_extent,
         through_walls=obstacle.through_walls,
     )
@@ -220,6 +232,7 @@ def _check_limits(scenario: Scenario, limits: InputLimits) -> None:
             f"{len(scenario.hazards)} hazards, more than the limit {limits.max_hazards}",
             field="hazards",
         )
+    check_members(scenario, limits)
 
 
 _SAMPLE = np.indices((17, 17), dtype=np.float64).reshape(2, -1)
@@ -272,6 +285,40 @@ def _choose_heuristic(
     return best[2], best[1], best[3]
 
 
+def _ensemble_fields(
+    scenario: Scenario,
+    walls: BoolGrid,
+    known: list[ObstacleModel],
+    hazards: list[list[IntArray]],
+    arrivals: list[ObstacleArrival],
+    event_obstacles: list[tuple[str, ObstacleModel]],
+) -> tuple[IntArray, IntArray]:
+    """An ensemble's planning field T_q at t = 0 and each member's true field.
+
+    T_q does not commute with adding an obstacle that varies by member, so each surprise's
+    ``occupancy`` is set to T_q of everything known once it has arrived (the engine takes the
+    minimum with it, which is then exact); arrivals are sorted by time.
+    """
+    members = scenario.ensemble
+    q = scenario.planner.confidence
+    per_member = [
+        member_models(m, o, members) for m, o in zip(known, scenario.obstacles, strict=True)
+    ]
+    fields = member_fields(walls, per_member, hazards, members)
+    known_field = confidence_field(fields, q)
+    specs = {id(m): e.obstacle for e, (_, m) in zip(_added(scenario), event_obstacles, strict=True)}
+    truth = fields.copy() if arrivals else fields
+    for j, arrival in enumerate(arrivals):
+        models = member_models(arrival.obstacle, specs[id(arrival.obstacle)], members)
+        np.minimum(truth, member_fields(walls, [models], [], members), out=truth)
+        arrivals[j] = ObstacleArrival(arrival.at, arrival.obstacle, confidence_field(truth, q))
+    return known_field, truth
+
+
+def _added(scenario: Scenario) -> list[AddObstacleEvent]:
+    return [e for e in scenario.events if isinstance(e, AddObstacleEvent)]
+
+
 def compile_world(
     scenario: Scenario,
     registry: Registry | None = None,
@@ -297,16 +344,22 @@ def compile_world(
         for i, ob in enumerate(scenario.obstacles)
     ]
     hazards: list[IntArray] = []
+    hazard_members: list[list[IntArray]] = []  # one per member, or one shared by all
     for i, hz in enumerate(scenario.hazards):
-        rows, cols = len(hz.arrival), len(hz.arrival[0])
-        if (rows, cols) != (height, width):
-            raise ScenarioError(
-                f"arrival raster is {cols}x{rows} but the grid is {width}x{height}; "
-                "caplan does not resample",
-                field=f"hazards[{i}].arrival",
-            )
-        raw = np.array(hz.arrival, dtype=np.float64)  # None becomes NaN: never reached
-        hazards.append(hazard_occupancy(raw, hz.per_step))
+        where = f"hazards[{i}].arrival" if hz.members is None else f"hazards[{i}].members"
+        steps = []
+        for what, rows_of in hz.rasters_named():
+            rows, cols = len(rows_of), len(rows_of[0])
+            if (rows, cols) != (height, width):
+                raise ScenarioError(
+                    f"{what} raster is {cols}x{rows} but the grid is {width}x{height}; "
+                    "caplan does not resample",
+                    field=where,
+                )
+            raw = np.array(rows_of, dtype=np.float64)  # None becomes NaN: never reached
+            steps.append(hazard_occupancy(raw, hz.per_step))
+        hazard_members.append(steps)
+        hazards.append(np.minimum.reduce(steps))
 
     arrivals: list[ObstacleArrival] = []
     goal_changes: list[GoalChange] = []
@@ -343,17 +396,27 @@ def compile_world(
     arrivals.sort(key=lambda a: a.at)
     goal_changes.sort(key=lambda g: g.at)
 
-    known_field = build_field(walls, known, hazards)
+    members = scenario.ensemble
+    if members > 1:
+        known_field, member_true = _ensemble_fields(
+            scenario, walls, known, hazard_members, arrivals, event_obstacles
+        )
+    else:
+        known_field = build_field(walls, known, hazards)
+        member_true = known_field[np.newaxis]
     hazard_field = None
     if hazards:
         hazard_field = np.full(walls.shape, NEVER, dtype=np.int64)
         for hz_field in hazards:
             np.minimum(hazard_field, hz_field, out=hazard_field)
     true_field = known_field
-    if arrivals:
+    if members > 1:
+        true_field = arrivals[-1].occupancy if arrivals else known_field
+    elif arrivals:
         true_field = known_field.copy()
         for arrival in arrivals:
             np.minimum(true_field, arrival.occupancy, out=true_field)
+        member_true = true_field[np.newaxis]
     sx, sy = scenario.start
     if known_field[sy, sx] <= 0:
         raise ScenarioError(
@@ -409,4 +472,5 @@ def compile_world(
         cost_kind=cost_kind,
         step_policy=policy,
         max_time=max_time,
+        member_true_fields=member_true,
     )
