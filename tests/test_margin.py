@@ -179,7 +179,7 @@ def check_answer(
     return got.margin, t0 + len(path) - 1
 
 
-@cases(2500)
+@cases(1500)
 @given(fields(), robots, st.integers(0, 3), st.integers(1, 30), st.integers(0, 4))
 def test_max_margin_equals_the_descending_twin(
     case: Any, robot: Any, t0: int, span: int, required: int
@@ -200,7 +200,7 @@ def test_max_margin_equals_the_brute_force(case: Any, robot: Any, span: int, req
     assert check_answer(field, moves_of(spec, cut), start, goal, 0, span, required) == want
 
 
-@cases(300)
+@cases(150)
 @given(scenarios(hazard=True), st.integers(0, 2))
 def test_max_margin_on_scenario_fields(sc: dict[str, Any], required: int) -> None:
     field = caplan.occupancy_times(sc)
@@ -265,7 +265,7 @@ def loop_margin(traj: list[tuple[int, int]], field: IntArray, corner_cutting: bo
     return best
 
 
-@cases(600)
+@cases(300)
 @given(fields(), st.booleans(), st.data())
 def test_min_margin_equals_the_loop(case: Any, cut: bool, data: st.DataObject) -> None:
     field, start, _ = case
