@@ -274,7 +274,7 @@ class _Run:
             intervals=self.intervals,
             verified=verify_members(
                 self.trajectory,
-                self.world.member_true_fields,
+                self.world.member_fields,
                 self.world.scenario.robot.corner_cutting,
             ),
             stats=Stats(

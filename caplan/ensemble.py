@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, TypeVar
 
@@ -29,12 +30,14 @@ import numpy.typing as npt
 
 from caplan._jit import njit
 from caplan.errors import LimitExceeded, ScenarioError
-from caplan.field import ObstacleModel, build_field
+from caplan.field import NEVER, ObstacleModel, build_field, obstacle_occupancy
 from caplan.limits import InputLimits
 from caplan.scenario import MAX_RATE, MAX_STEPS, Obstacle, Scenario, load_scenario, rate_fraction
 
 __all__ = [
     "UNCERTAIN_KEYS",
+    "MemberFields",
+    "VaryingObstacle",
     "check_members",
     "confidence_field",
     "confidence_rank",
@@ -45,12 +48,14 @@ __all__ = [
     "order_statistic",
     "probability_at",
     "sample",
+    "varying_obstacles",
 ]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
 T = TypeVar("T")
+NEVER_INT = int(NEVER)  # a plain int constant inside the compiled loops
 
 UNCERTAIN_KEYS = ("rate", "appears_at")
 """What an obstacle's ``uncertain`` object may give to ``sample``: a fraction, a step count."""
@@ -132,32 +137,311 @@ def check_members(scenario: Scenario, limits: InputLimits) -> None:
 # -- the member fields ------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class VaryingObstacle:
+    """An obstacle whose rate or appearance time varies by member.
+
+    Its hop count d(c) does not depend on either, so it is computed once; member i occupies c
+    from ``appears_at[i] + ceil(d(c) * den[i] / num[i])`` (rate = num / den, exactly).
+    """
+
+    distance: IntArray  # flat d(c), NEVER beyond its reach
+    num: IntArray  # (K,) rate numerators
+    den: IntArray  # (K,) rate denominators
+    appears_at: IntArray  # (K,)
+
+
+@dataclass(frozen=True)
+class MemberFields:
+    """T_0 .. T_{K-1} without a (K, height, width) copy: a shared field and what varies.
+
+    ``base`` holds walls and everything given once; ``obstacles`` the varying obstacles;
+    ``hazards`` one (K, cells) stack per hazard given per member. Whole member fields, the
+    order statistic and the probability map are computed from these, cell by cell, in one
+    compiled pass; values at a few cells (verification) straight from them.
+    """
+
+    shape: tuple[int, int]
+    members: int
+    base: IntArray  # flat
+    obstacles: tuple[VaryingObstacle, ...] = ()
+    hazards: tuple[IntArray, ...] = ()
+
+    def _kernel_args(self) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray]:
+        k, n = self.members, self.base.size
+        j = len(self.obstacles)
+        dist = np.empty((j, n), dtype=np.int64)
+        num = np.empty((k, j), dtype=np.int64)
+        den = np.empty((k, j), dtype=np.int64)
+        apr = np.empty((k, j), dtype=np.int64)
+        for i, ob in enumerate(self.obstacles):
+            dist[i], num[:, i], den[:, i], apr[:, i] = ob.distance, ob.num, ob.den, ob.appears_at
+        hz = np.stack(self.hazards) if self.hazards else np.empty((0, k, n), dtype=np.int64)
+        return self.base, dist, num, den, apr, hz
+
+    def member(self, i: int) -> IntArray:
+        """Member i's whole field, (height, width)."""
+        out = self.base.copy()
+        for ob in self.obstacles:
+            np.minimum(
+                out, _occupancy(ob.distance, ob.num[i], ob.den[i], ob.appears_at[i]), out=out
+            )
+        for hz in self.hazards:
+            np.minimum(out, hz[i], out=out)
+        return out.reshape(self.shape)
+
+    def stack(self) -> IntArray:
+        """Every member's field, (K, height, width): small grids and tests only."""
+        return np.stack([self.member(i) for i in range(self.members)])
+
+    def values_at(self, xs: IntArray, ys: IntArray) -> IntArray:
+        """T_i at the cells (xs, ys) for every member: (K, len(xs))."""
+        flat = ys * self.shape[1] + xs
+        out = np.repeat(self.base[flat][np.newaxis], self.members, axis=0)
+        for ob in self.obstacles:
+            d = ob.distance[flat][np.newaxis]
+            own = _occupancy(
+                d, ob.num[:, np.newaxis], ob.den[:, np.newaxis], ob.appears_at[:, np.newaxis]
+            )
+            np.minimum(out, own, out=out)
+        for hz in self.hazards:
+            np.minimum(out, hz[:, flat], out=out)
+        return out
+
+    def order_statistic(self, rank: int) -> IntArray:
+        """Cell by cell, the rank-th smallest (1-based) member value."""
+        if not 1 <= rank <= self.members:
+            raise ValueError(f"rank {rank} is not one of 1..{self.members}")
+        out = np.empty(self.base.size, dtype=np.int64)
+        _scan_members(*self._kernel_args(), rank, 0, out)
+        return out.reshape(self.shape)
+
+    def confidence_field(self, confidence: float) -> IntArray:
+        """T_q at confidence q (SPEC section 10)."""
+        return self.order_statistic(confidence_rank(self.members, confidence))
+
+    def probability_at(self, at: int) -> FloatArray:
+        """The fraction of members occupying each cell at time ``at``."""
+        out = np.empty(self.base.size, dtype=np.int64)
+        _scan_members(*self._kernel_args(), 0, int(at), out)
+        return np.asarray(out / self.members, dtype=np.float64).reshape(self.shape)
+
+    def plus(
+        self,
+        shared: IntArray | None,
+        varying: Sequence[VaryingObstacle] = (),
+        stacks: Sequence[IntArray] = (),
+    ) -> MemberFields:
+        """These members with more in them: a field every member shares, varying obstacles,
+        (K, cells) stacks of member fields."""
+        base = self.base if shared is None else np.minimum(self.base, shared.reshape(-1))
+        obstacles = self.obstacles + tuple(varying)
+        return MemberFields(self.shape, self.members, base, obstacles, self.hazards + tuple(stacks))
+
+
+def _occupancy(d: IntArray, num: Any, den: Any, appears_at: Any) -> IntArray:
+    """appears_at + ceil(d * den / num) where d is finite, NEVER elsewhere (exact integers)."""
+    reached = d < NEVER
+    steps = (np.where(reached, d, 0) * den + (num - 1)) // num + appears_at
+    return np.asarray(np.where(reached, np.minimum(steps, NEVER), NEVER), dtype=np.int64)
+
+
+@njit
+def _ceil_div(x: int, num: int, inv: float) -> int:
+    """ceil(x / num) for x >= 0, num >= 1: a float estimate made exact by two products."""
+    c: int = math.ceil(x * inv)
+    if c * num < x:
+        c += 1
+    elif c > 0 and (c - 1) * num >= x:
+        c -= 1
+    return c
+
+
+@njit
+def _bounds(num: IntArray, den: IntArray, apr: IntArray) -> tuple[IntArray, IntArray, IntArray]:
+    """Per obstacle its fastest rate (lo_n / lo_d) and earliest time: a bound below every
+    member's occupancy time from it."""
+    k, j = num.shape
+    lo_n, lo_d, lo_a = np.empty(j, np.int64), np.empty(j, np.int64), np.empty(j, np.int64)
+    for o in range(j):
+        lo_n[o], lo_d[o], lo_a[o] = num[0, o], den[0, o], apr[0, o]
+        for i in range(1, k):
+            if num[i, o] * lo_d[o] > lo_n[o] * den[i, o]:  # faster
+                lo_n[o], lo_d[o] = num[i, o], den[i, o]
+            lo_a[o] = min(lo_a[o], apr[i, o])
+    return lo_n, lo_d, lo_a
+
+
+@njit
+def _fill_members(
+    c: int,
+    base: IntArray,
+    dist: IntArray,
+    num: IntArray,
+    den: IntArray,
+    apr: IntArray,
+    inv: FloatArray,
+    hz: IntArray,
+    lo_n: IntArray,
+    lo_d: IntArray,
+    lo_a: IntArray,
+    lo_inv: FloatArray,
+    cand: IntArray,
+    cand_lo: IntArray,
+    v: IntArray,
+) -> None:
+    """v[i] = T_i(c) for every member i.
+
+    Varying obstacles are visited in order of the least time any member could have from them;
+    one whose least time is past every member's value so far changes nothing, and nor does
+    any after it. Most cells then look at the nearest obstacle or two, whatever their number.
+    """
+    members = v.shape[0]
+    n = 0
+    for j in range(dist.shape[0]):
+        d = dist[j, c]
+        if d >= NEVER_INT:
+            continue
+        lo = lo_a[j] + _ceil_div(d * lo_d[j], lo_n[j], lo_inv[j])
+        k = n
+        n += 1
+        while k > 0 and cand_lo[k - 1] > lo:
+            cand_lo[k] = cand_lo[k - 1]
+            cand[k] = cand[k - 1]
+            k -= 1
+        cand_lo[k] = lo
+        cand[k] = j
+    top = base[c]
+    for i in range(members):
+        value = base[c]
+        for h in range(hz.shape[0]):
+            value = min(value, hz[h, i, c])
+        v[i] = value
+        top = max(top, value) if i else value
+    for k in range(n):
+        if cand_lo[k] >= top:
+            break
+        j = cand[k]
+        d = dist[j, c]
+        top = 0
+        for i in range(members):
+            if cand_lo[k] < v[i]:
+                t = apr[i, j] + _ceil_div(d * den[i, j], num[i, j], inv[i, j])
+                if t < v[i]:
+                    v[i] = t
+            top = max(top, v[i])
+
+
+@njit
+def _keep(buf: IntArray, keep: int, filled: int, v: int, low: bool) -> int:
+    """Insert v into buf (ascending when low, else descending), keeping ``keep`` values."""
+    if filled < keep:
+        k = filled
+        filled += 1
+    elif (low and v < buf[keep - 1]) or (not low and v > buf[keep - 1]):
+        k = keep - 1
+    else:
+        return filled
+    while k > 0 and ((low and buf[k - 1] > v) or (not low and buf[k - 1] < v)):
+        buf[k] = buf[k - 1]
+        k -= 1
+    buf[k] = v
+    return filled
+
+
+@njit
+def _scan_members(
+    base: IntArray,
+    dist: IntArray,
+    num: IntArray,
+    den: IntArray,
+    apr: IntArray,
+    hz: IntArray,
+    rank: int,
+    at: int,
+    out: IntArray,
+) -> None:
+    """out[c] = the rank-th smallest member value at c, or (rank 0) how many are <= at."""
+    members = num.shape[0]
+    lo_n, lo_d, lo_a = _bounds(num, den, apr)
+    inv = 1.0 / num.astype(np.float64)
+    lo_inv = 1.0 / lo_n.astype(np.float64)
+    low = rank <= members - rank + 1
+    keep = max(1, rank if low else members - rank + 1)
+    buf = np.empty(keep, dtype=np.int64)
+    cand = np.empty(dist.shape[0], dtype=np.int64)
+    cand_lo = np.empty(dist.shape[0], dtype=np.int64)
+    v = np.empty(members, dtype=np.int64)
+    for c in range(base.shape[0]):
+        _fill_members(
+            c, base, dist, num, den, apr, inv, hz, lo_n, lo_d, lo_a, lo_inv, cand, cand_lo, v
+        )
+        if rank == 0:
+            count = 0
+            for i in range(members):
+                if v[i] <= at:
+                    count += 1
+            out[c] = count
+            continue
+        filled = 0
+        for i in range(members):
+            filled = _keep(buf, keep, filled, v[i], low)
+        out[c] = buf[keep - 1]
+
+
+# Above these, d * den could leave int64: such an obstacle's members are built one by one.
+_EXACT_LIMIT = 2**31
+
+
+def _varying(
+    model: ObstacleModel, models: Sequence[ObstacleModel], walls: BoolGrid
+) -> VaryingObstacle | IntArray:
+    """The obstacle as a VaryingObstacle, or (huge numbers) as a (K, cells) stack of fields."""
+    hops = obstacle_occupancy(dataclasses.replace(model, rate=Fraction(1), appears_at=0), walls)
+    hops = hops.reshape(-1)
+    finite = hops[hops < NEVER]
+    big = max((max(m.rate.numerator, m.rate.denominator) for m in models), default=1)
+    if big < _EXACT_LIMIT and (finite.size == 0 or int(finite.max()) < _EXACT_LIMIT):
+        return VaryingObstacle(
+            distance=hops,
+            num=np.array([m.rate.numerator for m in models], dtype=np.int64),
+            den=np.array([m.rate.denominator for m in models], dtype=np.int64),
+            appears_at=np.array([m.appears_at for m in models], dtype=np.int64),
+        )
+    return np.stack([obstacle_occupancy(m, walls).reshape(-1) for m in models])
+
+
+def varying_obstacles(
+    walls: BoolGrid, obstacles: Sequence[Sequence[ObstacleModel]]
+) -> tuple[list[VaryingObstacle], list[IntArray]]:
+    """The obstacles of ``obstacles`` that vary (K models each), each resolved once."""
+    plain: list[VaryingObstacle] = []
+    stacks: list[IntArray] = []
+    for models in obstacles:
+        if len(models) > 1:
+            got = _varying(models[0], models, walls)
+            (plain if isinstance(got, VaryingObstacle) else stacks).append(got)  # type: ignore[arg-type]
+    return plain, stacks
+
+
 def member_fields(
     walls: BoolGrid,
     obstacles: Sequence[Sequence[ObstacleModel]],
     hazards: Sequence[Sequence[IntArray]],
     members: int,
-) -> IntArray:
-    """T_0 .. T_{K-1} as one int64 array of shape (K, height, width).
+) -> MemberFields:
+    """T_0 .. T_{K-1} of walls, obstacles and hazard occupancies (already in steps).
 
     Each entry of ``obstacles`` / ``hazards`` is one value shared by every member (a list of
-    one) or one per member (a list of K). The shared ones are built into one field once; each
-    member adds only what varies.
+    one) or one per member (a list of K). The shared ones are built into one field once; a
+    varying obstacle costs one hop count, whatever K.
     """
     shared_obstacles = [o[0] for o in obstacles if len(o) == 1]
     shared_hazards = [h[0] for h in hazards if len(h) == 1]
-    base = build_field(walls, shared_obstacles, shared_hazards)
-    varying_obstacles = [o for o in obstacles if len(o) > 1]
-    varying_hazards = [h for h in hazards if len(h) > 1]
-    out = np.empty((members, *walls.shape), dtype=np.int64)
-    for i in range(members):
-        out[i] = base
-        if varying_obstacles or varying_hazards:
-            own = build_field(
-                walls, [o[i] for o in varying_obstacles], [h[i] for h in varying_hazards]
-            )
-            np.minimum(out[i], own, out=out[i])
-    return out
+    base = build_field(walls, shared_obstacles, shared_hazards).reshape(-1)
+    plain, stacks = varying_obstacles(walls, obstacles)
+    per_member = [np.stack([x.reshape(-1) for x in h]) for h in hazards if len(h) > 1]
+    return MemberFields(walls.shape, members, base, tuple(plain), tuple(per_member + stacks))
 
 
 def confidence_rank(members: int, confidence: float) -> int:
@@ -170,58 +454,25 @@ def confidence_rank(members: int, confidence: float) -> int:
     return members - math.ceil(q * members) + 1
 
 
-@njit
-def _kth_smallest(fields: IntArray, rank: int, out: IntArray) -> None:
-    """out[j] = the rank-th smallest (1-based) of fields[:, j].
-
-    Keeps the ``rank`` smallest values seen, sorted, in a small buffer (or, past the middle,
-    the K - rank + 1 largest): O(K * min(rank, K - rank + 1)) per cell, no copy of the stack.
-    """
-    members, cells = fields.shape
-    low = rank <= members - rank + 1
-    keep = rank if low else members - rank + 1
-    buf = np.empty(keep, dtype=np.int64)
-    for j in range(cells):
-        n = 0
-        for i in range(members):
-            v = fields[i, j]
-            if n < keep:
-                k = n
-                n += 1
-            elif (low and v < buf[keep - 1]) or (not low and v > buf[keep - 1]):
-                k = keep - 1
-            else:
-                continue
-            # insertion: buf sorted ascending (low) or descending (high)
-            while k > 0 and ((low and buf[k - 1] > v) or (not low and buf[k - 1] < v)):
-                buf[k] = buf[k - 1]
-                k -= 1
-            buf[k] = v
-        out[j] = buf[keep - 1]
-
-
 def order_statistic(fields: IntArray, rank: int) -> IntArray:
     """Cell by cell, the ``rank``-th smallest (1-based) over the first axis of ``fields``."""
     members = fields.shape[0]
     if not 1 <= rank <= members:
         raise ValueError(f"rank {rank} is not one of 1..{members}")
-    if rank == 1:
-        return np.asarray(fields.min(axis=0), dtype=np.int64)
-    if rank == members:
-        return np.asarray(fields.max(axis=0), dtype=np.int64)
     flat = np.ascontiguousarray(fields, dtype=np.int64).reshape(members, -1)
-    out = np.empty(flat.shape[1], dtype=np.int64)
-    _kth_smallest(flat, rank, out)
-    return out.reshape(fields.shape[1:])
+    stacked = MemberFields((1, flat.shape[1]), members, np.full(flat.shape[1], NEVER), (), (flat,))
+    return stacked.order_statistic(rank).reshape(fields.shape[1:])
 
 
 def confidence_field(fields: IntArray, confidence: float) -> IntArray:
-    """T_q: the planning field at confidence q over the member fields (K, height, width)."""
+    """T_q: the planning field at confidence q over member fields (K, height, width)."""
     return order_statistic(fields, confidence_rank(fields.shape[0], confidence))
 
 
-def probability_at(fields: IntArray, at: int) -> FloatArray:
+def probability_at(fields: IntArray | MemberFields, at: int) -> FloatArray:
     """The fraction of members occupying each cell at time ``at``: float (height, width)."""
+    if isinstance(fields, MemberFields):
+        return fields.probability_at(at)
     occupied = np.count_nonzero(fields <= at, axis=0)
     return np.asarray(occupied / fields.shape[0], dtype=np.float64)
 

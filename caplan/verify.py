@@ -17,12 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from caplan.ensemble import MemberFields
 from caplan.field import NEVER
 from caplan.result import Collision, Verified
 from caplan.scenario import Cell
 
 __all__ = [
     "CheckedPairs",
+    "Fields",
     "checked_pairs",
     "first_collision",
     "illegal_move",
@@ -63,16 +65,26 @@ def checked_pairs(trajectory: Sequence[Cell], corner_cutting: bool) -> CheckedPa
     return CheckedPairs(t[order], np.concatenate(x_parts)[order], np.concatenate(y_parts)[order])
 
 
-def _times_at(pairs: CheckedPairs, fields: IntArray) -> IntArray:
+Fields = IntArray | Sequence[IntArray] | MemberFields
+"""One field (height, width), a stack (K, height, width), or an ensemble's MemberFields."""
+
+
+def _times_at(pairs: CheckedPairs, fields: IntArray | MemberFields) -> IntArray:
     """T of every member at every pair, shape (members, pairs); off the grid counts as 0."""
-    _, height, width = fields.shape
+    height, width = fields.shape[-2:]
     inside = (pairs.x >= 0) & (pairs.x < width) & (pairs.y >= 0) & (pairs.y < height)
-    out = np.zeros((fields.shape[0], len(pairs.time)), dtype=np.int64)
-    out[:, inside] = fields[:, pairs.y[inside], pairs.x[inside]]
+    members = fields.members if isinstance(fields, MemberFields) else fields.shape[0]
+    out = np.zeros((members, len(pairs.time)), dtype=np.int64)
+    if isinstance(fields, MemberFields):
+        out[:, inside] = fields.values_at(pairs.x[inside], pairs.y[inside])
+    else:
+        out[:, inside] = fields[:, pairs.y[inside], pairs.x[inside]]
     return out
 
 
-def _stacked(fields: IntArray | Sequence[IntArray]) -> IntArray:
+def _stacked(fields: Fields) -> IntArray | MemberFields:
+    if isinstance(fields, MemberFields):
+        return fields
     arr = np.asarray(fields, dtype=np.int64)
     return arr[np.newaxis] if arr.ndim == 2 else arr
 
@@ -109,9 +121,7 @@ def first_collision(
     return _collisions(_times_at(pairs, _stacked(true_field)), pairs)[0]
 
 
-def min_margin(
-    trajectory: Sequence[Cell], fields: IntArray | Sequence[IntArray], corner_cutting: bool
-) -> int | None:
+def min_margin(trajectory: Sequence[Cell], fields: Fields, corner_cutting: bool) -> int | None:
     """``verified.min_margin`` of ``trajectory`` against one field or a stack of member fields."""
     pairs = checked_pairs(trajectory, corner_cutting)
     return _least_margin(_times_at(pairs, _stacked(fields)), pairs)
@@ -119,7 +129,7 @@ def min_margin(
 
 def interval_margins(
     trajectory: Sequence[Cell],
-    fields: IntArray | Sequence[IntArray],
+    fields: Fields,
     corner_cutting: bool,
     spans: Sequence[tuple[int, int]],
 ) -> list[int | None]:
@@ -148,7 +158,7 @@ def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
 
 
 def verify_members(
-    trajectory: Sequence[Cell], member_fields: IntArray | Sequence[IntArray], corner_cutting: bool
+    trajectory: Sequence[Cell], member_fields: Fields, corner_cutting: bool
 ) -> Verified:
     """The verdict against every member's true world (SPEC section 10); one field is K = 1.
 

@@ -15,10 +15,11 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.ensemble import (
+    MemberFields,
     check_members,
-    confidence_field,
     member_fields,
     member_models,
+    varying_obstacles,
 )
 from caplan.errors import BrokenPluginError, LimitExceeded, ScenarioError
 from caplan.field import (
@@ -82,8 +83,8 @@ class World:
     cost_kind: CostKind
     step_policy: StepPolicyPlugin | None
     max_time: int
-    # (K, H, W): each member's T of everything, surprises included (for verification)
-    member_true_fields: IntArray = field(default_factory=lambda: np.zeros((0, 0, 0), np.int64))
+    # Each member's T of everything, surprises included (for verification); K = 1 alone.
+    member_fields: MemberFields
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
 
     @property
@@ -292,7 +293,7 @@ def _ensemble_fields(
     hazards: list[list[IntArray]],
     arrivals: list[ObstacleArrival],
     event_obstacles: list[tuple[str, ObstacleModel]],
-) -> tuple[IntArray, IntArray]:
+) -> tuple[IntArray, MemberFields]:
     """An ensemble's planning field T_q at t = 0 and each member's true field.
 
     T_q does not commute with adding an obstacle that varies by member, so each surprise's
@@ -304,14 +305,16 @@ def _ensemble_fields(
     per_member = [
         member_models(m, o, members) for m, o in zip(known, scenario.obstacles, strict=True)
     ]
-    fields = member_fields(walls, per_member, hazards, members)
-    known_field = confidence_field(fields, q)
+    truth = member_fields(walls, per_member, hazards, members)
+    known_field = truth.confidence_field(q)
     specs = {id(m): e.obstacle for e, (_, m) in zip(_added(scenario), event_obstacles, strict=True)}
-    truth = fields.copy() if arrivals else fields
     for j, arrival in enumerate(arrivals):
         models = member_models(arrival.obstacle, specs[id(arrival.obstacle)], members)
-        np.minimum(truth, member_fields(walls, [models], [], members), out=truth)
-        arrivals[j] = ObstacleArrival(arrival.at, arrival.obstacle, confidence_field(truth, q))
+        if len(models) == 1:
+            truth = truth.plus(arrival.occupancy)
+        else:
+            truth = truth.plus(None, *varying_obstacles(walls, [models]))
+        arrivals[j] = ObstacleArrival(arrival.at, arrival.obstacle, truth.confidence_field(q))
     return known_field, truth
 
 
@@ -403,7 +406,7 @@ def compile_world(
         )
     else:
         known_field = build_field(walls, known, hazards)
-        member_true = known_field[np.newaxis]
+        member_true = MemberFields(walls.shape, 1, known_field.reshape(-1))
     hazard_field = None
     if hazards:
         hazard_field = np.full(walls.shape, NEVER, dtype=np.int64)
@@ -416,7 +419,7 @@ def compile_world(
         true_field = known_field.copy()
         for arrival in arrivals:
             np.minimum(true_field, arrival.occupancy, out=true_field)
-        member_true = true_field[np.newaxis]
+        member_true = MemberFields(walls.shape, 1, true_field.reshape(-1))
     sx, sy = scenario.start
     if known_field[sy, sx] <= 0:
         raise ScenarioError(
@@ -472,5 +475,5 @@ def compile_world(
         cost_kind=cost_kind,
         step_policy=policy,
         max_time=max_time,
-        member_true_fields=member_true,
+        member_fields=member_true,
     )

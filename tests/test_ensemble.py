@@ -123,7 +123,7 @@ def test_member_fields_equal_the_automaton_of_each_member(sc: dict[str, Any]) ->
         return
     k = sc["ensemble"]
     truths = np.stack([automaton_field(member_dict(sc, i)) for i in range(k)])
-    assert np.array_equal(world.member_true_fields, truths)
+    assert np.array_equal(world.member_fields.stack(), truths)
     known = np.stack([automaton_field(member_dict(sc, i), include_events=False) for i in range(k)])
     rank = k - math.ceil(sc["planner"]["confidence"] * k - 1e-12) + 1
     assert np.array_equal(world.known_field, sorted_rank(known, rank))
@@ -170,10 +170,14 @@ def test_probability_equals_the_loop(sc: dict[str, Any], at: int) -> None:
     world = prepared(sc)
     if world is None:
         return
-    fields = world.member_true_fields
+    fields = world.member_fields.stack()
     want = sum((f <= at).astype(float) for f in fields) / len(fields)
     got = probability_at(fields, at)
     assert got.dtype == np.float64 and np.array_equal(got, want)
+    fused = probability_at(world.member_fields, at)  # one compiled pass, no stack
+    assert fused.dtype == np.float64 and np.array_equal(fused, want)
+    for rank in range(1, len(fields) + 1):
+        assert np.array_equal(world.member_fields.order_statistic(rank), sorted_rank(fields, rank))
 
 
 # -- the verdict ------------------------------------------------------------------------------
@@ -202,7 +206,7 @@ def test_survival_equals_the_checker_on_each_member(sc: dict[str, Any], name: st
     else:
         assert v.first_collision is None
     # min_margin: on the earliest member at each cell.
-    earliest = world.member_true_fields.min(axis=0)
+    earliest = world.member_fields.stack().min(axis=0)
     alone = verify_members(res.trajectory, earliest, bool(sc["robot"]["corner_cutting"]))
     assert v.min_margin == alone.min_margin
 
