@@ -32,10 +32,11 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def shift_field(field: IntArray, margin: int) -> IntArray:
-    """T - m: every spreading hazard m steps earlier; walls stay 0 and NEVER stays NEVER."""
+    """T - m: everything m steps earlier (walls too, to -m: still occupied at every t >= 0);
+    NEVER stays NEVER. Not clipped at 0, so T - t - 1 reads back exactly."""
     if margin == 0:
         return field
-    shifted = np.where(field >= NEVER, NEVER, np.maximum(field - margin, 0))
+    shifted = np.where(field >= NEVER, NEVER, field - margin)
     return np.asarray(shifted, dtype=np.int64)
 
 
@@ -123,14 +124,16 @@ def max_margin_search(
     max_time: int = 2**62,
     required: int = 0,
     deadline: float | None = None,
+    grid: PaddedGrid | None = None,
 ) -> MarginSearch:
     """The path from ``start`` at ``t0`` to ``goal`` with the largest margin against ``field``
     (then the earliest arrival with it), keeping at least ``required``; see the module text.
 
     Exact: no path arriving by ``max_time`` has a larger margin, and none with that margin
-    arrives earlier. ``h`` must be admissible for steps (the flowing search's cost).
+    arrives earlier. ``h`` must be admissible for steps (the flowing search's cost);
+    ``grid`` is ``field`` already padded for ``moves``, if at hand.
     """
-    grid = padded_grid(field, moves)
+    grid = grid if grid is not None else padded_grid(field, moves)
     test = _Feasibility(grid, moves, h, start, goal, t0, max_time, deadline)
 
     def answer(margin: int | None, key: int) -> MarginSearch:

@@ -28,6 +28,11 @@ class Interval(BaseModel):
     executed: int = Field(description="moves of the plan carried out before the next replan")
     obstacles_considered: list[str]
     expanded: int
+    margin: int | None = Field(
+        default=None,
+        description="least margin T - t - 1 of the executed moves against the field the planner "
+        "knew (T_q for an ensemble); null when none of their cells is ever occupied (SPEC 9)",
+    )
 
 
 class Collision(BaseModel):

@@ -1,15 +1,17 @@
-"""Compile a validated scenario into a world: arrays, built plugins, checked geometry.
+"""Compile a validated scenario into a World: plain arrays and built plugins, checked once.
 
-This is where the checks that need several fields at once live (a start inside the grid and
-free at t = 0, seeds on the grid, plugins that exist, a heuristic admissible for the planner's
-cost), each raising ``ScenarioError`` with the field it is about.
+``compile_world`` is a pipeline of small steps, each with one job: limits, walls and the two
+endpoints, the fields (obstacles, hazard rasters, events), the cells free at t = 0, the robot's
+moves, the planner, its heuristic. ``compile_fields`` is the part that needs no robot and no
+planner: ``caplan.predict`` uses it alone. The checks that need several fields at once live here,
+each raising ``ScenarioError`` with the field it is about.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
-from typing import Any, Literal, cast
+from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -21,7 +23,7 @@ from caplan.ensemble import (
     member_models,
     varying_obstacles,
 )
-from caplan.errors import BrokenPluginError, LimitExceeded, ScenarioError
+from caplan.errors import LimitExceeded, PluginError, ScenarioError
 from caplan.field import (
     NEVER,
     ObstacleModel,
@@ -31,24 +33,44 @@ from caplan.field import (
 )
 from caplan.grid import walls_array
 from caplan.limits import InputLimits
+from caplan.margin import shift_field
 from caplan.plugin import (
+    CostKind,
     HeuristicPlugin,
     NeighborhoodPlugin,
     ObstacleView,
+    PlannerPlugin,
+    PlannerSetup,
     StepPolicyPlugin,
-    offset_lengths,
     plugin_call,
 )
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
-from caplan.scenario import AddObstacleEvent, Cell, Obstacle, Scenario, rate_fraction
-from caplan.search import Moves, kernel_heuristic
+from caplan.scenario import (
+    AddObstacleEvent,
+    Cell,
+    Event,
+    Hazard,
+    Obstacle,
+    PlannerSpec,
+    PluginSpec,
+    Robot,
+    Scenario,
+    rate_fraction,
+)
+from caplan.search import KernelHeuristic, Moves
 
-__all__ = ["GoalChange", "Moves", "ObstacleArrival", "World", "compile_world"]
+__all__ = [
+    "Fields",
+    "GoalChange",
+    "ObstacleArrival",
+    "World",
+    "compile_fields",
+    "compile_world",
+]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
-CostKind = Literal["length", "steps"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +80,11 @@ class ObstacleArrival:
     at: int
     obstacle: ObstacleModel
     occupancy: IntArray  # its T alone, computed once
+    event_index: int = 0  # its event's place in the scenario's list
+
+    @property
+    def where(self) -> str:
+        return f"events[{self.event_index}].obstacle"
 
 
 @dataclass(frozen=True)
@@ -66,26 +93,82 @@ class GoalChange:
     goal: Cell
 
 
+@dataclass(frozen=True)
+class Fields:
+    """Everything that occupies cells over time: what is known at t = 0, and the truth.
+
+    The planner's field is the planning field of SPEC sections 9 and 10: T_q of the known
+    obstacles (T itself for one member), shifted m = ``robot.margin`` steps earlier. So every
+    planner keeps the margin and the confidence by planning on it as it is, and each
+    surprise's ``occupancy`` is what the planner's field becomes with it (the engine takes
+    the minimum). ``true_field`` (T_q of everything, unshifted) is what the robot moves
+    through; ``members`` is each member's truth, which the verdict checks.
+    """
+
+    walls: BoolGrid
+    known_obstacles: tuple[ObstacleModel, ...]
+    known_field: IntArray  # the planning field at t = 0: T_q - m of what is known
+    hazard_field: IntArray | None  # T of the hazard rasters alone (earliest member)
+    true_field: IntArray  # T_q of everything, surprises included (the robot's world)
+    arrivals: tuple[ObstacleArrival, ...]  # surprises, by time
+    goal_changes: tuple[GoalChange, ...]  # by time
+    members: MemberFields  # each member's T of everything, surprises included
+    margin: int = 0  # robot.margin: known_field is T_q - margin
+
+
 @dataclass
 class World:
-    scenario: Scenario
-    walls: BoolGrid
-    known_obstacles: list[ObstacleModel]
-    known_field: IntArray  # T of what the planner knows at t = 0
-    hazard_field: IntArray | None  # T of the hazard rasters alone
-    true_field: IntArray  # T of everything, surprises included (T_q of it in an ensemble)
-    arrivals: list[ObstacleArrival]
-    goal_changes: list[GoalChange]
+    """A scenario compiled: what the engine runs and what it verifies against."""
+
+    fields: Fields
+    start: Cell
+    goal: Cell
     moves: Moves
+    corner_cutting: bool
+    planner: PlannerPlugin
+    planner_name: str
     heuristic: HeuristicPlugin
     heuristic_name: str
-    heuristic_scale: float
-    cost_kind: CostKind
-    step_policy: StepPolicyPlugin | None
+    heuristic_scale: float  # the factor that makes the heuristic admissible for the cost
     max_time: int
-    # Each member's T of everything, surprises included (for verification); K = 1 alone.
-    member_fields: MemberFields
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
+
+    # The fields' arrays under their usual names (every caller reads them).
+    @property
+    def walls(self) -> BoolGrid:
+        return self.fields.walls
+
+    @property
+    def known_field(self) -> IntArray:
+        return self.fields.known_field
+
+    @property
+    def true_field(self) -> IntArray:
+        return self.fields.true_field
+
+    @property
+    def hazard_field(self) -> IntArray | None:
+        return self.fields.hazard_field
+
+    @property
+    def member_fields(self) -> MemberFields:
+        return self.fields.members
+
+    @property
+    def margin(self) -> int:
+        return self.fields.margin
+
+    @property
+    def known_obstacles(self) -> tuple[ObstacleModel, ...]:
+        return self.fields.known_obstacles
+
+    @property
+    def arrivals(self) -> tuple[ObstacleArrival, ...]:
+        return self.fields.arrivals
+
+    @property
+    def goal_changes(self) -> tuple[GoalChange, ...]:
+        return self.fields.goal_changes
 
     @property
     def height(self) -> int:
@@ -95,31 +178,31 @@ class World:
     def width(self) -> int:
         return int(self.walls.shape[1])
 
-    def search_heuristic(self, goal: Cell) -> Any:
-        """What the searches take: a built-in computed inside the kernel, else the array.
-
-        A built-in needs no per-goal array (66 ms on a 2000 x 2000 grid); a third party's
-        estimate is evaluated once per goal by ``heuristic_to``.
-        """
-        in_kernel = kernel_heuristic(self.heuristic, self.heuristic_scale)
-        return in_kernel if in_kernel is not None else self.heuristic_to(goal)
+    def search_heuristic(self, goal: Cell) -> FloatArray | KernelHeuristic:
+        """What the searches take: a norm the kernels compute (declared by the plugin's
+        ``kernel_form``), else the plugin's estimate as an array over the grid."""
+        with plugin_call(self.heuristic, "kernel_form", field="planner.heuristic"):
+            form = self.heuristic.kernel_form()
+        if form is not None:
+            in_kernel = KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
+            if in_kernel is not None:
+                return in_kernel
+        return self.heuristic_to(goal)
 
     def heuristic_to(self, goal: Cell) -> FloatArray:
-        """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility."""
+        """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility.
+
+        Checked where it is used: a plugin's NaN, infinite or negative estimate, or one of the
+        wrong size, is a ``PluginError`` naming it, never a search on garbage.
+        """
         cached = self._h_cache.get(goal)
         if cached is None:
             ys, xs = np.indices(self.walls.shape, dtype=np.float64)
             with plugin_call(self.heuristic, "estimate", field="planner.heuristic"):
                 est = self.heuristic.estimate(np.abs(xs - goal[0]), np.abs(ys - goal[1]))
-                cached = np.ascontiguousarray(
-                    np.asarray(est, dtype=np.float64).reshape(-1) * self.heuristic_scale
-                )
-            if cached.size != self.walls.size:
-                raise BrokenPluginError(
-                    f"heuristic {self.heuristic_name!r} returned {cached.size} estimates for "
-                    f"{self.walls.size} cells",
-                    field="planner.heuristic",
-                )
+                values = np.asarray(est, dtype=np.float64)
+            cached = np.ascontiguousarray(values.reshape(-1) * self.heuristic_scale)
+            _check_estimates(self.heuristic_name, values, self.walls.shape)
             self._h_cache.clear()
             self._h_cache[goal] = cached
         return cached
@@ -135,13 +218,175 @@ class World:
         )
 
 
-def _inside(cell: Cell, width: int, height: int) -> bool:
-    return 0 <= cell[0] < width and 0 <= cell[1] < height
+def _check_estimates(name: str, values: FloatArray, shape: tuple[int, ...]) -> None:
+    where = "planner.heuristic"
+    if values.shape != shape:
+        raise PluginError(
+            f"heuristic {name!r} returned estimates of shape {values.shape} for a grid of "
+            f"shape {shape}; expected one estimate per cell",
+            field=where,
+        )
+    bad = ~np.isfinite(values) | (values < 0)
+    if bad.any():
+        y, x = (int(v) for v in np.argwhere(bad)[0])
+        raise PluginError(
+            f"heuristic {name!r} estimated {values[y, x]!r} at [{x}, {y}] "
+            f"({int(bad.sum())} bad cells); expected finite estimates >= 0",
+            field=where,
+        )
 
 
-def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
+# -- the steps ------------------------------------------------------------------------------
+
+
+def compile_world(
+    scenario: Scenario,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> World:
+    """Check ``scenario`` against itself and the installed plugins; build its arrays."""
+    registry = registry or default_registry()
+    fields = compile_fields(scenario, registry, limits)
+    moves = compile_moves(scenario.robot, registry)
+    planner = build_planner(scenario.planner, registry, moves, scenario.limits.max_time)
+    heuristic, heuristic_name, scale = choose_heuristic(
+        scenario.planner, registry, moves, planner.cost
+    )
+    return World(
+        fields=fields,
+        start=scenario.start,
+        goal=scenario.goal,
+        moves=moves,
+        corner_cutting=scenario.robot.corner_cutting,
+        planner=planner,
+        planner_name=scenario.planner.name,
+        heuristic=heuristic,
+        heuristic_name=heuristic_name,
+        heuristic_scale=scale,
+        max_time=scenario.limits.max_time,
+    )
+
+
+def compile_fields(
+    scenario: Scenario,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> Fields:
+    """The walls and every occupancy-time field, start and goal checked on them: no robot, no
+    planner (``caplan.predict`` needs nothing more)."""
+    limits = limits or InputLimits()
+    check_limits(scenario, limits)
+    walls = walls_array(scenario.grid)
+    for what in ("start", "goal"):
+        check_cell(getattr(scenario, what), walls, what, what)
+    check_max_time(scenario, limits)
+    fields = _compile_fields(scenario, walls, registry or default_registry())
+    check_free_at_start(scenario, fields)
+    return fields
+
+
+def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> Fields:
+    hoods = _Neighborhoods(registry)
+    known = tuple(
+        compile_obstacle(ob, walls, f"obstacles[{i}]", hoods)
+        for i, ob in enumerate(scenario.obstacles)
+    )
+    hazards = compile_hazards(scenario.hazards, walls.shape)
+    arrivals, goal_changes = compile_events(scenario.events, walls, hoods, scenario.limits.max_time)
+    check_unique_ids(known, arrivals)
+    if scenario.ensemble > 1:
+        known_field, members, arrivals = _ensemble_fields(scenario, walls, known, hazards, arrivals)
+        true_field = arrivals[-1].occupancy if arrivals else known_field
+    else:
+        known_field = build_field(walls, known, [h[0] for h in hazards])
+        true_field = _with_arrivals(known_field, arrivals)
+        members = MemberFields(walls.shape, 1, true_field.reshape(-1))
+    margin = scenario.robot.margin
+    return Fields(
+        walls=walls,
+        known_obstacles=known,
+        known_field=shift_field(known_field, margin),
+        hazard_field=_min_of([np.minimum.reduce(h) for h in hazards], walls.shape),
+        true_field=true_field,
+        arrivals=_shifted(arrivals, margin),
+        goal_changes=goal_changes,
+        members=members,
+        margin=margin,
+    )
+
+
+def _ensemble_fields(
+    scenario: Scenario,
+    walls: BoolGrid,
+    known: tuple[ObstacleModel, ...],
+    hazards: list[list[IntArray]],
+    arrivals: tuple[ObstacleArrival, ...],
+) -> tuple[IntArray, MemberFields, tuple[ObstacleArrival, ...]]:
+    """An ensemble's T_q at t = 0, each member's truth, and the surprises as T_q so far.
+
+    T_q does not commute with adding an obstacle that varies by member, so each surprise's
+    ``occupancy`` becomes T_q of everything known once it has arrived (arrivals are sorted by
+    time; the engine's minimum with it is then exact).
+    """
+    k, q = scenario.ensemble, scenario.planner.confidence
+    per_member = [member_models(m, o, k) for m, o in zip(known, scenario.obstacles, strict=True)]
+    truth = member_fields(walls, per_member, hazards, k)
+    known_field = truth.confidence_field(q)
+    out = []
+    for arrival in arrivals:
+        spec = scenario.events[arrival.event_index]
+        assert isinstance(spec, AddObstacleEvent)
+        models = member_models(arrival.obstacle, spec.obstacle, k)
+        if len(models) == 1:
+            truth = truth.plus(arrival.occupancy)
+        else:
+            truth = truth.plus(None, *varying_obstacles(walls, [models]))
+        out.append(replace(arrival, occupancy=truth.confidence_field(q)))
+    return known_field, truth, tuple(out)
+
+
+def _shifted(arrivals: tuple[ObstacleArrival, ...], margin: int) -> tuple[ObstacleArrival, ...]:
+    """Each surprise as the planner's field sees it: m steps earlier."""
+    if margin == 0:
+        return arrivals
+    return tuple(replace(a, occupancy=shift_field(a.occupancy, margin)) for a in arrivals)
+
+
+def check_limits(scenario: Scenario, limits: InputLimits) -> None:
+    height, width = scenario.grid.shape
+    if height * width > limits.max_cells:
+        raise LimitExceeded(
+            f"the grid has {width}x{height} = {width * height} cells, more than the limit "
+            f"{limits.max_cells}",
+            field="grid",
+        )
+    for what, count, limit in (
+        ("obstacles", len(scenario.obstacles), limits.max_obstacles),
+        ("events", len(scenario.events), limits.max_events),
+        ("hazards", len(scenario.hazards), limits.max_hazards),
+    ):
+        if count > limit:
+            raise LimitExceeded(f"{count} {what}, more than the limit {limit}", field=what)
+    check_members(scenario, limits)
+
+
+def check_max_time(scenario: Scenario, limits: InputLimits) -> None:
+    if scenario.limits.max_time > limits.max_time:
+        raise LimitExceeded(
+            f"max_time {scenario.limits.max_time} is more than the limit {limits.max_time}",
+            field="limits.max_time",
+        )
+
+
+def _inside(cell: Cell, walls: BoolGrid) -> bool:
     height, width = walls.shape
-    if not _inside(cell, width, height):
+    return bool(0 <= cell[0] < width and 0 <= cell[1] < height)
+
+
+def check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
+    """``cell`` is on the grid and not on a wall (``what`` names it in the message)."""
+    height, width = walls.shape
+    if not _inside(cell, walls):
         raise ScenarioError(
             f"{what} [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid "
             f"(x must be 0..{width - 1}, y 0..{height - 1})",
@@ -153,49 +398,99 @@ def _check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
         raise ScenarioError(f"{what} [{cell[0]}, {cell[1]}] is on a wall", field=where, code=code)
 
 
-def _neighborhood(
-    registry: Registry, spec_name: str, params: dict[str, object], where: str
-) -> NeighborhoodPlugin:
-    plugin = cast(
-        NeighborhoodPlugin,
-        registry.build("caplan.neighborhoods", spec_name, params, field=where),
-    )
-    with plugin_call(plugin, "offsets", field=where):
-        offsets = np.asarray(plugin.offsets(), dtype=np.int64)
-    if offsets.ndim != 2 or offsets.shape[1] != 2 or len(offsets) == 0:
+def check_free_at_start(scenario: Scenario, fields: Fields) -> None:
+    """Start and goal are free at t = 0 in the known world; the start also within the margin
+    (SPEC section 9: T(start) > m, on the planning field)."""
+    m = fields.margin
+    for what, cell, code in (
+        ("start", scenario.start, "START_OCCUPIED"),
+        ("goal", scenario.goal, "GOAL_OCCUPIED"),
+    ):
+        planning = int(fields.known_field[cell[1], cell[0]])  # T_q - m
+        unshifted = planning + m if planning < NEVER else planning
+        if (unshifted if what == "goal" else planning) > 0:
+            continue
+        if what == "start" and m > 0 and unshifted > 0:
+            raise ScenarioError(
+                f"start [{cell[0]}, {cell[1]}] is occupied at t={unshifted}, within the "
+                f"robot's margin of {m} steps (robot.margin); the start needs T(start) > {m}",
+                field="robot.margin",
+                code=code,
+            )
         raise ScenarioError(
-            f"neighbourhood {spec_name!r} gave offsets of shape {offsets.shape}, expected (n, 2)",
+            f"{what} [{cell[0]}, {cell[1]}] is occupied at t=0 (inside an obstacle's seed "
+            "or a hazard)",
+            field=what,
+            code=code,
+        )
+
+
+class _Neighborhoods:
+    """Neighbourhood plugins built once per distinct spec (obstacles share a few), with their
+    offsets asked for and checked once: the compiled obstacles carry those offsets."""
+
+    def __init__(self, registry: Registry) -> None:
+        self.registry = registry
+        self._built: dict[str, tuple[NeighborhoodPlugin, IntArray]] = {}
+
+    def get(self, spec: PluginSpec, where: str) -> tuple[NeighborhoodPlugin, IntArray]:
+        key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
+        built = self._built.get(key)
+        if built is None:
+            hood = build_neighborhood(self.registry, spec, where)
+            built = self._built[key] = (hood, neighborhood_offsets(hood, where))
+        return built
+
+
+def build_neighborhood(registry: Registry, spec: PluginSpec, where: str) -> NeighborhoodPlugin:
+    """The neighbourhood plugin of ``spec`` (its offsets are checked where they are used)."""
+    return cast(
+        NeighborhoodPlugin,
+        registry.build("caplan.neighborhoods", spec.name, spec.params, field=where),
+    )
+
+
+def neighborhood_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
+    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats."""
+    with plugin_call(plugin, "offsets", field=where):
+        raw = np.asarray(plugin.offsets())
+    name = plugin.name
+    if raw.ndim != 2 or raw.shape[1:] != (2,) or len(raw) == 0:
+        raise PluginError(
+            f"neighbourhood {name!r} gave offsets of shape {raw.shape}, expected (n, 2), n >= 1",
             field=where,
         )
+    if not np.issubdtype(raw.dtype, np.integer):
+        raise PluginError(
+            f"neighbourhood {name!r} gave offsets of type {raw.dtype}, expected integers",
+            field=where,
+        )
+    offsets = raw.astype(np.int64)
     if np.any((offsets[:, 0] == 0) & (offsets[:, 1] == 0)):
-        raise ScenarioError(f"neighbourhood {spec_name!r} includes [0, 0]", field=where)
-    return plugin
+        raise PluginError(f"neighbourhood {name!r} includes [0, 0]", field=where)
+    if len(np.unique(offsets, axis=0)) != len(offsets):
+        raise PluginError(f"neighbourhood {name!r} repeats an offset", field=where)
+    return offsets
 
 
-def _obstacle(
-    registry: Registry,
+def compile_obstacle(
     obstacle: Obstacle,
     walls: BoolGrid,
     where: str,
-    hoods: dict[str, NeighborhoodPlugin],
+    hoods: _Neighborhoods,
     appears_at: int | None = None,
 ) -> ObstacleModel:
     height, width = walls.shape
     for i, cell in enumerate(obstacle.cells):
-        if not _inside(cell, width, height):
+        if not _inside(cell, walls):
             raise ScenarioError(
                 f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
                 field=f"{where}.cells[{i}]",
                 code="OUTSIDE_GRID",
             )
-    spec = obstacle.neighborhood
-    # Obstacles mostly share a few neighbourhoods: build and check each distinct one once.
-    key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
-    hood = hoods.get(key)
-    if hood is None:
-        hood = hoods[key] = _neighborhood(registry, spec.name, spec.params, f"{where}.neighborhood")
-    assert obstacle.id is not None
-    # In an ensemble the model stands for the fastest, earliest member (what a step policy
+    assert obstacle.id is not None  # Scenario fills every id
+    hood, offsets = hoods.get(obstacle.neighborhood, f"{where}.neighborhood")
+    # In an ensemble the model stands for its fastest, earliest member (what a step policy
     # sees); caplan.ensemble.member_models gives each member's own.
     rates = obstacle.rate if isinstance(obstacle.rate, list) else [obstacle.rate]
     times = obstacle.appears_at if isinstance(obstacle.appears_at, list) else [obstacle.appears_at]
@@ -207,65 +502,176 @@ def _obstacle(
         appears_at=min(times) if appears_at is None else appears_at,
         max_extent=obstacle.max_extent,
         through_walls=obstacle.through_walls,
+        checked_offsets=offsets,
     )
 
 
-def _check_limits(scenario: Scenario, limits: InputLimits) -> None:
-    height, width = scenario.grid.shape
-    if height * width > limits.max_cells:
-        raise LimitExceeded(
-            f"the grid has {width}x{height} = {width * height} cells, more than the limit "
-            f"{limits.max_cells}",
-            field="grid",
+def compile_hazards(hazards: list[Hazard], shape: tuple[int, int]) -> list[list[IntArray]]:
+    """Each hazard's occupancy times: one raster, or one per member (``members``). Each must
+    cover the grid exactly."""
+    height, width = shape
+    out: list[list[IntArray]] = []
+    for i, hz in enumerate(hazards):
+        where = f"hazards[{i}].arrival" if hz.members is None else f"hazards[{i}].members"
+        steps = []
+        for what, raster in hz.rasters_named():
+            rows, cols = len(raster), len(raster[0])
+            if (rows, cols) != (height, width):
+                raise ScenarioError(
+                    f"{what} raster is {cols}x{rows} but the grid is {width}x{height}; "
+                    "caplan does not resample",
+                    field=where,
+                )
+            raw = np.array(raster, dtype=np.float64)  # None becomes NaN: never reached
+            steps.append(hazard_occupancy(raw, hz.per_step))
+        out.append(steps)
+    return out
+
+
+def compile_events(
+    events: list[Event], walls: BoolGrid, hoods: _Neighborhoods, max_time: int
+) -> tuple[tuple[ObstacleArrival, ...], tuple[GoalChange, ...]]:
+    """The surprises and goal moves, each checked, in time order."""
+    arrivals: list[ObstacleArrival] = []
+    goal_changes: list[GoalChange] = []
+    for i, event in enumerate(events):
+        where = f"events[{i}]"
+        if event.at > max_time:
+            raise ScenarioError(
+                f"event at t={event.at} is after limits.max_time={max_time}", field=f"{where}.at"
+            )
+        if isinstance(event, AddObstacleEvent):
+            arrivals.append(_arrival(event, walls, hoods, i))
+        else:
+            check_cell(event.goal, walls, f"{where}.goal", "goal")
+            goal_changes.append(GoalChange(event.at, event.goal))
+    arrivals.sort(key=lambda a: a.at)
+    goal_changes.sort(key=lambda g: g.at)
+    return tuple(arrivals), tuple(goal_changes)
+
+
+def _arrival(
+    event: AddObstacleEvent, walls: BoolGrid, hoods: _Neighborhoods, index: int
+) -> ObstacleArrival:
+    where = f"events[{index}]"
+    given = event.obstacle.appears_at
+    if given not in (0, event.at):
+        raise ScenarioError(
+            f"an added obstacle appears when its event happens (at={event.at}); "
+            f"got appears_at={given}",
+            field=f"{where}.obstacle.appears_at",
         )
-    if len(scenario.obstacles) > limits.max_obstacles:
-        raise LimitExceeded(
-            f"{len(scenario.obstacles)} obstacles, more than the limit {limits.max_obstacles}",
-            field="obstacles",
+    model = compile_obstacle(event.obstacle, walls, f"{where}.obstacle", hoods, event.at)
+    return ObstacleArrival(event.at, model, obstacle_occupancy(model, walls), index)
+
+
+def check_unique_ids(
+    known: tuple[ObstacleModel, ...], arrivals: tuple[ObstacleArrival, ...]
+) -> None:
+    """Obstacle ids are unique over the scenario's obstacles and its surprises."""
+    named = [(f"obstacles[{i}]", m) for i, m in enumerate(known)]
+    named += [(a.where, a.obstacle) for a in sorted(arrivals, key=lambda a: a.event_index)]
+    seen: dict[str, str] = {}
+    for where, model in named:
+        if model.id in seen:
+            raise ScenarioError(
+                f"obstacle id {model.id!r} is used twice (also by {seen[model.id]})",
+                field=f"{where}.id",
+            )
+        seen[model.id] = where
+
+
+def _min_of(fields: list[IntArray], shape: tuple[int, int]) -> IntArray | None:
+    if not fields:
+        return None
+    out = np.full(shape, NEVER, dtype=np.int64)
+    for one in fields:
+        np.minimum(out, one, out=out)
+    return out
+
+
+def _with_arrivals(known: IntArray, arrivals: tuple[ObstacleArrival, ...]) -> IntArray:
+    if not arrivals:
+        return known
+    out = known.copy()
+    for arrival in arrivals:
+        np.minimum(out, arrival.occupancy, out=out)
+    return out
+
+
+def compile_moves(robot: Robot, registry: Registry) -> Moves:
+    hood = build_neighborhood(registry, robot.neighborhood, "robot.neighborhood")
+    offsets = neighborhood_offsets(hood, "robot.neighborhood")
+    return Moves.from_offsets(offsets, corner_cutting=robot.corner_cutting)
+
+
+def build_planner(
+    spec: PlannerSpec, registry: Registry, moves: Moves, max_time: int
+) -> PlannerPlugin:
+    """The planner plugin ``spec.name``, set up for this plan."""
+    planner = cast(
+        PlannerPlugin, registry.build("caplan.planners", spec.name, spec.params, field="planner")
+    )
+
+    def step_policy() -> StepPolicyPlugin:
+        sp = spec.step_policy
+        return cast(
+            StepPolicyPlugin,
+            registry.build("caplan.step_policies", sp.name, sp.params, field="planner.step_policy"),
         )
-    if len(scenario.events) > limits.max_events:
-        raise LimitExceeded(
-            f"{len(scenario.events)} events, more than the limit {limits.max_events}",
-            field="events",
-        )
-    if len(scenario.hazards) > limits.max_hazards:
-        raise LimitExceeded(
-            f"{len(scenario.hazards)} hazards, more than the limit {limits.max_hazards}",
-            field="hazards",
-        )
-    check_members(scenario, limits)
+
+    with plugin_call(planner, "setup", field="planner"):
+        planner.setup(PlannerSetup(step_policy=step_policy, moves=moves, max_time=max_time))
+    return planner
 
 
 _SAMPLE = np.indices((17, 17), dtype=np.float64).reshape(2, -1)
 
 
-def _choose_heuristic(
-    registry: Registry, scenario: Scenario, moves: Moves, costs: FloatArray, cost_kind: CostKind
+def choose_heuristic(
+    spec: PlannerSpec, registry: Registry, moves: Moves, cost: CostKind
 ) -> tuple[HeuristicPlugin, str, float]:
-    spec = scenario.planner.heuristic
-    offsets = moves.offsets
-    if spec is not None:
+    """The heuristic the scenario names (refused if not admissible for ``cost``), else the
+    tightest built-in once each is scaled down to admissibility."""
+    costs = np.ones(len(moves.dx)) if cost == "steps" else moves.length
+    if spec.heuristic is not None:
         plugin = cast(
             HeuristicPlugin,
-            registry.build("caplan.heuristics", spec.name, spec.params, field="planner.heuristic"),
-        )
-        with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
-            factor = float(plugin.admissibility_factor(offsets, costs))
-            per_move = np.asarray(
-                plugin.estimate(
-                    np.abs(offsets[:, 0]).astype(float), np.abs(offsets[:, 1]).astype(float)
-                )
-            )
-        if factor > 1.0 + 1e-9 and not scenario.planner.allow_inadmissible:
-            worst = int(np.argmax(per_move / costs))
-            raise ScenarioError(
-                f"heuristic {spec.name!r} is not admissible for {cost_kind} with this robot: it "
-                f"overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
-                f"{factor:.4g}; choose another or set planner.allow_inadmissible: true",
+            registry.build(
+                "caplan.heuristics", spec.heuristic.name, spec.heuristic.params,
                 field="planner.heuristic",
+            ),
+        )  # fmt: skip
+        _check_admissible(plugin, spec, moves, costs, cost)
+        return plugin, spec.heuristic.name, 1.0
+    return _tightest_builtin(registry, moves, costs)
+
+
+def _check_admissible(
+    plugin: HeuristicPlugin, spec: PlannerSpec, moves: Moves, costs: FloatArray, cost: CostKind
+) -> None:
+    offsets = moves.offsets
+    with plugin_call(plugin, "admissibility_factor", field="planner.heuristic"):
+        factor = float(plugin.admissibility_factor(offsets, costs))
+        per_move = np.asarray(
+            plugin.estimate(
+                np.abs(offsets[:, 0]).astype(float), np.abs(offsets[:, 1]).astype(float)
             )
-        return plugin, spec.name, 1.0
-    # Default: the tightest built-in once each is scaled down to admissibility.
+        )
+    if factor > 1.0 + 1e-9 and not spec.allow_inadmissible:
+        assert spec.heuristic is not None
+        worst = int(np.argmax(per_move / costs))
+        raise ScenarioError(
+            f"heuristic {spec.heuristic.name!r} is not admissible for {cost} with this robot: "
+            f"it overestimates move [{offsets[worst, 0]}, {offsets[worst, 1]}] by a factor "
+            f"{factor:.4g}; choose another or set planner.allow_inadmissible: true",
+            field="planner.heuristic",
+        )
+
+
+def _tightest_builtin(
+    registry: Registry, moves: Moves, costs: FloatArray
+) -> tuple[HeuristicPlugin, str, float]:
     best: tuple[float, str, HeuristicPlugin, float] | None = None
     for entry in registry.plugins:
         if (
@@ -275,205 +681,11 @@ def _choose_heuristic(
         ):
             continue
         plugin = cast(HeuristicPlugin, entry.cls())
-        factor = plugin.admissibility_factor(offsets, costs)
+        factor = plugin.admissibility_factor(moves.offsets, costs)
         scale = 1.0 / factor if factor > 1.0 else 1.0
         tight = float(np.sum(plugin.estimate(_SAMPLE[0], _SAMPLE[1]))) * scale
-        key = (tight, entry.entry.name)
-        if best is None or key[0] > best[0] + 1e-9:
+        if best is None or tight > best[0] + 1e-9:
             best = (tight, entry.entry.name, plugin, scale)
     if best is None:
         raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
     return best[2], best[1], best[3]
-
-
-def _ensemble_fields(
-    scenario: Scenario,
-    walls: BoolGrid,
-    known: list[ObstacleModel],
-    hazards: list[list[IntArray]],
-    arrivals: list[ObstacleArrival],
-    event_obstacles: list[tuple[str, ObstacleModel]],
-) -> tuple[IntArray, MemberFields]:
-    """An ensemble's planning field T_q at t = 0 and each member's true field.
-
-    T_q does not commute with adding an obstacle that varies by member, so each surprise's
-    ``occupancy`` is set to T_q of everything known once it has arrived (the engine takes the
-    minimum with it, which is then exact); arrivals are sorted by time.
-    """
-    members = scenario.ensemble
-    q = scenario.planner.confidence
-    per_member = [
-        member_models(m, o, members) for m, o in zip(known, scenario.obstacles, strict=True)
-    ]
-    truth = member_fields(walls, per_member, hazards, members)
-    known_field = truth.confidence_field(q)
-    specs = {id(m): e.obstacle for e, (_, m) in zip(_added(scenario), event_obstacles, strict=True)}
-    for j, arrival in enumerate(arrivals):
-        models = member_models(arrival.obstacle, specs[id(arrival.obstacle)], members)
-        if len(models) == 1:
-            truth = truth.plus(arrival.occupancy)
-        else:
-            truth = truth.plus(None, *varying_obstacles(walls, [models]))
-        arrivals[j] = ObstacleArrival(arrival.at, arrival.obstacle, truth.confidence_field(q))
-    return known_field, truth
-
-
-def _added(scenario: Scenario) -> list[AddObstacleEvent]:
-    return [e for e in scenario.events if isinstance(e, AddObstacleEvent)]
-
-
-def compile_world(
-    scenario: Scenario,
-    registry: Registry | None = None,
-    limits: InputLimits | None = None,
-) -> World:
-    """Check ``scenario`` against itself and the installed plugins; build its arrays."""
-    registry = registry or default_registry()
-    limits = limits or InputLimits()
-    _check_limits(scenario, limits)
-    walls = walls_array(scenario.grid)
-    height, width = walls.shape
-    _check_cell(scenario.start, walls, "start", "start")
-    _check_cell(scenario.goal, walls, "goal", "goal")
-    max_time = scenario.limits.max_time
-    if max_time > limits.max_time:
-        raise LimitExceeded(
-            f"max_time {max_time} is more than the limit {limits.max_time}", field="limits.max_time"
-        )
-
-    hoods: dict[str, NeighborhoodPlugin] = {}
-    known = [
-        _obstacle(registry, ob, walls, f"obstacles[{i}]", hoods)
-        for i, ob in enumerate(scenario.obstacles)
-    ]
-    hazards: list[IntArray] = []
-    hazard_members: list[list[IntArray]] = []  # one per member, or one shared by all
-    for i, hz in enumerate(scenario.hazards):
-        where = f"hazards[{i}].arrival" if hz.members is None else f"hazards[{i}].members"
-        steps = []
-        for what, rows_of in hz.rasters_named():
-            rows, cols = len(rows_of), len(rows_of[0])
-            if (rows, cols) != (height, width):
-                raise ScenarioError(
-                    f"{what} raster is {cols}x{rows} but the grid is {width}x{height}; "
-                    "caplan does not resample",
-                    field=where,
-                )
-            raw = np.array(rows_of, dtype=np.float64)  # None becomes NaN: never reached
-            steps.append(hazard_occupancy(raw, hz.per_step))
-        hazard_members.append(steps)
-        hazards.append(np.minimum.reduce(steps))
-
-    arrivals: list[ObstacleArrival] = []
-    goal_changes: list[GoalChange] = []
-    event_obstacles: list[tuple[str, ObstacleModel]] = []
-    for i, event in enumerate(scenario.events):
-        where = f"events[{i}]"
-        if event.at > max_time:
-            raise ScenarioError(
-                f"event at t={event.at} is after limits.max_time={max_time}", field=f"{where}.at"
-            )
-        if isinstance(event, AddObstacleEvent):
-            given = event.obstacle.appears_at
-            if given not in (0, event.at):
-                raise ScenarioError(
-                    f"an added obstacle appears when its event happens (at={event.at}); "
-                    f"got appears_at={given}",
-                    field=f"{where}.obstacle.appears_at",
-                )
-            model = _obstacle(registry, event.obstacle, walls, f"{where}.obstacle", hoods, event.at)
-            arrivals.append(ObstacleArrival(event.at, model, obstacle_occupancy(model, walls)))
-            event_obstacles.append((f"{where}.obstacle", model))
-        else:
-            _check_cell(event.goal, walls, f"{where}.goal", "goal")
-            goal_changes.append(GoalChange(event.at, event.goal))
-    seen: dict[str, str] = {}
-    named = [(f"obstacles[{i}]", m) for i, m in enumerate(known)] + event_obstacles
-    for where, model in named:
-        if model.id in seen:
-            raise ScenarioError(
-                f"obstacle id {model.id!r} is used twice (also by {seen[model.id]})",
-                field=f"{where}.id",
-            )
-        seen[model.id] = where
-    arrivals.sort(key=lambda a: a.at)
-    goal_changes.sort(key=lambda g: g.at)
-
-    members = scenario.ensemble
-    if members > 1:
-        known_field, member_true = _ensemble_fields(
-            scenario, walls, known, hazard_members, arrivals, event_obstacles
-        )
-    else:
-        known_field = build_field(walls, known, hazards)
-        member_true = MemberFields(walls.shape, 1, known_field.reshape(-1))
-    hazard_field = None
-    if hazards:
-        hazard_field = np.full(walls.shape, NEVER, dtype=np.int64)
-        for hz_field in hazards:
-            np.minimum(hazard_field, hz_field, out=hazard_field)
-    true_field = known_field
-    if members > 1:
-        true_field = arrivals[-1].occupancy if arrivals else known_field
-    elif arrivals:
-        true_field = known_field.copy()
-        for arrival in arrivals:
-            np.minimum(true_field, arrival.occupancy, out=true_field)
-        member_true = MemberFields(walls.shape, 1, true_field.reshape(-1))
-    sx, sy = scenario.start
-    if known_field[sy, sx] <= 0:
-        raise ScenarioError(
-            f"start [{sx}, {sy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
-            field="start",
-            code="START_OCCUPIED",
-        )
-    gx, gy = scenario.goal
-    if known_field[gy, gx] <= 0:
-        raise ScenarioError(
-            f"goal [{gx}, {gy}] is occupied at t=0 (inside an obstacle's seed or a hazard)",
-            field="goal",
-            code="GOAL_OCCUPIED",
-        )
-
-    spec = scenario.robot.neighborhood
-    robot_hood = _neighborhood(registry, spec.name, spec.params, "robot.neighborhood")
-    offsets = np.asarray(robot_hood.offsets(), dtype=np.int64)
-    length = offset_lengths(offsets)
-    unit_diagonal = (np.abs(offsets[:, 0]) == 1) & (np.abs(offsets[:, 1]) == 1)
-    moves = Moves(
-        dx=np.ascontiguousarray(offsets[:, 0]),
-        dy=np.ascontiguousarray(offsets[:, 1]),
-        length=length,
-        check_corners=unit_diagonal & (not scenario.robot.corner_cutting),
-    )
-    planner = scenario.planner
-    cost_kind: CostKind = "steps" if planner.name == "exact_time" else "length"
-    costs = np.ones(len(offsets)) if cost_kind == "steps" else length
-    heuristic, heuristic_name, scale = _choose_heuristic(
-        registry, scenario, moves, costs, cost_kind
-    )
-    policy = None
-    if planner.name == "adaptive":
-        sp = planner.step_policy
-        policy = cast(
-            StepPolicyPlugin,
-            registry.build("caplan.step_policies", sp.name, sp.params, field="planner.step_policy"),
-        )
-    return World(
-        scenario=scenario,
-        walls=walls,
-        known_obstacles=known,
-        known_field=known_field,
-        hazard_field=hazard_field,
-        true_field=true_field,
-        arrivals=arrivals,
-        goal_changes=goal_changes,
-        moves=moves,
-        heuristic=heuristic,
-        heuristic_name=heuristic_name,
-        heuristic_scale=scale,
-        cost_kind=cost_kind,
-        step_policy=policy,
-        max_time=max_time,
-        member_fields=member_true,
-    )

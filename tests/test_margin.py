@@ -23,10 +23,10 @@ from test_exact_planners import scenarios
 import caplan
 from caplan.field import NEVER
 from caplan.margin import max_margin_search, shift_field
-from caplan.scenario import PLANNERS
 from caplan.search import KernelHeuristic, Moves, search_cells
 from caplan.verify import min_margin
 
+PLANNERS = ("adaptive", "exact_time", "exact_length", "max_margin")
 IntArray = np.ndarray[Any, np.dtype[np.int64]]
 ZERO = KernelHeuristic(5)  # the zero heuristic: admissible for any cost
 
@@ -304,3 +304,45 @@ def test_every_result_reports_min_margin() -> None:
         assert res.verified.min_margin == 20 - 5 - 1
     res = caplan.plan({**sc, "obstacles": []})
     assert res.verified.min_margin is None
+
+
+# -- every planner keeps the margin -----------------------------------------------------------
+
+
+@cases(150)
+@given(scenarios(hazard=True), st.integers(0, 3), st.sampled_from(PLANNERS))
+def test_every_planner_keeps_the_margin(sc: dict[str, Any], m: int, name: str) -> None:
+    field = caplan.occupancy_times(sc)
+    sx, sy = sc["start"]
+    sc = {**sc, "robot": {**sc["robot"], "margin": m}, "planner": {"name": name}}
+    if field[sy, sx] <= m:
+        with pytest.raises(caplan.ScenarioError) as err:
+            caplan.plan(sc)
+        assert err.value.code == "START_OCCUPIED" and "margin" in err.value.message
+        return
+    res = caplan.plan(sc)
+    v = res.verified
+    assert v.min_margin == min_margin(res.trajectory, field, bool(sc["robot"]["corner_cutting"]))
+    assert v.collision_free == (v.min_margin is None or v.min_margin >= 0)
+    if res.status == "reached":
+        assert v.min_margin is None or v.min_margin >= m
+    robot = sc["robot"]
+    moves = moves_of(robot.get("neighborhood", "moore"), bool(robot["corner_cutting"]))
+    start, goal = tuple(sc["start"]), tuple(sc["goal"])
+    max_time = sc["limits"]["max_time"]
+    if name == "exact_time":  # the earliest arrival on T - m
+        want = descending(field, moves, start, goal, 0, max_time, m)
+        got = search_cells(
+            shift_field(field, m), moves, ZERO, start, goal, flowing=True, max_time=max_time
+        )
+        assert (res.status == "reached") == (got.path is not None)
+        if got.path is not None:
+            assert res.arrival_time == len(got.path) - 1
+        assert (want is None) == (got.path is None)
+    if name == "max_margin":
+        want = descending(field, moves, start, goal, 0, max_time, m)
+        if want is None:
+            assert res.status in ("no_path", "time_limit")
+        else:
+            assert res.status == "reached"
+            assert (v.min_margin, res.arrival_time) == want

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from caplan.errors import ScenarioError
-from caplan.grid import read_movingai_map
+from caplan.io.movingai import read_movingai_map
 
 __all__ = [
     "HAZARD_UNITS",
@@ -64,7 +64,7 @@ def read_map(
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in _ROS_SUFFIXES or suffix in _IMAGE_SUFFIXES:
-        from caplan.rosmap import READINGS, UnknownAs, load_ros_map
+        from caplan.io.rosmap import READINGS, UnknownAs, load_ros_map
 
         if ros_thresholds not in READINGS:
             raise ScenarioError(
@@ -127,6 +127,7 @@ class HazardOptions:
     per_step: float  # raster units per time step
     offset: tuple[int, int] | None
     step_seconds: float | None  # seconds per step, when the unit says so
+    ensemble: bool = False  # the files are the members of one hazard (SPEC section 10)
 
 
 def add_map_arguments(parser: argparse.ArgumentParser) -> None:
@@ -154,6 +155,12 @@ def add_map_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_hazard_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--ensemble",
+        action="store_true",
+        help="the --hazard files are the members of one ensemble (one hazard, K members; "
+        "SPEC section 10) rather than separate hazards",
+    )
     parser.add_argument(
         "--hazard",
         action="append",
@@ -228,7 +235,10 @@ def hazard_options(args: argparse.Namespace) -> HazardOptions:
             )
         offset = (dx, dy)
     seconds = None if unit is None else value * HAZARD_UNITS[unit]
-    return HazardOptions(files, unit, value, offset, seconds)
+    ensemble = bool(getattr(args, "ensemble", False))
+    if ensemble and len(files) < 1:
+        raise ScenarioError("--ensemble needs --hazard files (one per member)", field="ensemble")
+    return HazardOptions(files, unit, value, offset, seconds, ensemble)
 
 
 def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
@@ -250,10 +260,10 @@ def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
 def _read_raster(path: str) -> Any:
     suffix = Path(path).suffix.lower()
     if suffix in (".tif", ".tiff"):
-        from caplan.geotiff import read_geotiff
+        from caplan.io.geotiff import read_geotiff
 
         return read_geotiff(path)
-    from caplan.esri import read_esri_ascii
+    from caplan.io.esri import read_esri_ascii
 
     return read_esri_ascii(path)
 
@@ -302,7 +312,26 @@ def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, An
                 field="hazard",
             )
         hazards.append({"id": Path(name).stem, "arrival": arrival, "per_step": options.per_step})
+    if options.ensemble:
+        return _as_members(data, hazards, len(options.files))
     return {**data, "hazards": hazards}
+
+
+def _as_members(data: dict[str, Any], hazards: list[dict[str, Any]], k: int) -> dict[str, Any]:
+    """The last k hazards (the --hazard files) as the K members of one hazard."""
+    given, files = hazards[:-k], hazards[-k:]
+    if data.get("ensemble", 1) not in (1, k):
+        raise ScenarioError(
+            f"--ensemble with {k} --hazard files, but the scenario's ensemble is "
+            f"{data['ensemble']}",
+            field="ensemble",
+        )
+    member = {
+        "id": "+".join(h["id"] for h in files),
+        "members": [h["arrival"] for h in files],
+        "per_step": files[0]["per_step"],
+    }
+    return {**data, "ensemble": k, "hazards": [*given, member]}
 
 
 # --- output ---------------------------------------------------------------------------------
