@@ -70,17 +70,22 @@ def _prefixed(exc: ScenarioError, prefix: str) -> ScenarioError:
 
 
 def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
-    """``{"time": T, "occupied": [...]}`` for a body ``{"scenario": {...}, "at": T}``."""
+    """``{"time": T, "occupied": [...]}`` for a body ``{"scenario": {...}, "at": T}``; with
+    ``"probability": true``, ``{"time": T, "probability": [[p, ...], ...]}`` (SPEC 10)."""
     data = parse_json(raw, service.settings.max_json_depth)
     if not isinstance(data, dict):
         raise ScenarioError(
             f'the body is a JSON object {{"scenario": ..., "at": T}}, got {type(data).__name__}'
         )
-    unknown = sorted(set(data) - {"scenario", "at"})
+    unknown = sorted(set(data) - {"scenario", "at", "probability"})
     if unknown:
         raise ScenarioError(
-            f"unknown field {unknown[0]!r}; expected only scenario and at", field=unknown[0]
+            f"unknown field {unknown[0]!r}; expected only scenario, at and probability",
+            field=unknown[0],
         )
+    chance = data.get("probability", False)
+    if not isinstance(chance, bool):
+        raise ScenarioError(f"probability is true or false, got {chance!r}", field="probability")
     for key in ("scenario", "at"):
         if key not in data:
             raise ScenarioError(f"{key} is required", field=key)
@@ -90,10 +95,14 @@ def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
         raise ScenarioError(
             f"a scenario is a JSON object, got {type(scenario).__name__}", field="scenario"
         )
+    limits = service.settings.limits()
     try:
-        occupied = predict(
-            scenario, at, registry=service.registry, limits=service.settings.limits()
-        )
+        if chance:
+            values = predict(
+                scenario, at, probability=True, registry=service.registry, limits=limits
+            )
+            return {"time": at, "probability": [[float(v) for v in row] for row in values]}
+        occupied = predict(scenario, at, registry=service.registry, limits=limits)
     except ScenarioError as exc:
         raise _prefixed(exc, "scenario") from None
     return {"time": at, "occupied": walls_rows(occupied)}

@@ -27,11 +27,20 @@ class PredictRequest(BaseModel):
 
     scenario: Scenario
     at: int = Field(ge=0, description="the time step to predict")
+    probability: bool = Field(
+        default=False,
+        description="answer P(occupied at T) per cell: the fraction of ensemble members (SPEC 10)",
+    )
 
 
 class PredictAnswer(BaseModel):
     time: int
-    occupied: list[str] = Field(description="one string per row: '@' occupied, '.' free")
+    occupied: list[str] | None = Field(
+        default=None, description="one string per row: '@' occupied, '.' free"
+    )
+    probability: list[list[float]] | None = Field(
+        default=None, description="with probability: true, the fraction of members per cell"
+    )
 
 
 class PluginRow(BaseModel):

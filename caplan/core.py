@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -53,21 +53,50 @@ def plan(
     return run(world, deadline=deadline, on_interval=on_interval)
 
 
+@overload
 def predict(
     scenario: Scenario | dict[str, Any],
     at: int,
     *,
+    probability: Literal[False] = False,
     registry: Registry | None = None,
     limits: InputLimits | None = None,
-) -> npt.NDArray[np.bool_]:
+) -> npt.NDArray[np.bool_]: ...
+
+
+@overload
+def predict(
+    scenario: Scenario | dict[str, Any],
+    at: int,
+    *,
+    probability: Literal[True],
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> npt.NDArray[np.float64]: ...
+
+
+def predict(
+    scenario: Scenario | dict[str, Any],
+    at: int,
+    *,
+    probability: bool = False,
+    registry: Registry | None = None,
+    limits: InputLimits | None = None,
+) -> npt.NDArray[np.bool_] | npt.NDArray[np.float64]:
     """The occupancy map at time ``at``: bool ``(height, width)``, True = occupied.
 
-    It includes every obstacle of the scenario that exists by then, event obstacles too.
+    It includes every obstacle of the scenario that exists by then, event obstacles too. In an
+    ensemble the map is that of the planning field T_q (``planner.confidence``); with
+    ``probability=True`` it is instead, cell by cell, the fraction of members occupying the cell
+    (float, SPEC section 10; 0.0 or 1.0 for a single world).
     """
     at = check_time(int(at) if isinstance(at, np.integer) else at)
     # Past every finite occupancy time the map no longer changes; keep clear of the sentinel.
-    return occupied_at(occupancy_times(scenario, registry=registry, limits=limits),
-                       min(int(at), int(NEVER) - 1))  # fmt: skip
+    at = min(int(at), int(NEVER) - 1)
+    if probability:
+        fields = compile_fields(load_scenario(scenario), registry, limits)
+        return fields.members.probability_at(at)
+    return occupied_at(occupancy_times(scenario, registry=registry, limits=limits), at)
 
 
 def occupancy_times(

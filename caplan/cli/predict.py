@@ -24,6 +24,12 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--at", type=int, required=True, help="the time step to predict")
     add_map_arguments(parser)
     add_hazard_arguments(parser)
+    parser.add_argument(
+        "--probability",
+        action="store_true",
+        help="print P(occupied at T) per cell instead: the fraction of ensemble members "
+        "occupying it (rows of numbers)",
+    )
     parser.add_argument("-o", "--output", help="also write the answer to this file")
 
 
@@ -33,6 +39,11 @@ def run(args: argparse.Namespace) -> int:
         args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
     )
     scenario = inline_hazards(scenario, hazards)
+    if args.probability:
+        chance = predict(scenario, args.at, probability=True)
+        rows = [[round(float(v), 6) for v in row] for row in chance]
+        emit_json({"time": args.at, "probability": rows}, args.output)
+        return 0
     occupied = predict(scenario, args.at)
     emit_json({"time": args.at, "occupied": walls_rows(occupied)}, args.output)
     return 0
