@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import REPO, Config, machine_info, median_ms, ratio
-from caplan.core import prepare
-from caplan.ensemble import confidence_field
+from caplan.core import plan, prepare
+from caplan.ensemble import confidence_field, sample
 from caplan.margin import max_margin_search
 from caplan.search import search_cells
 
@@ -51,6 +51,24 @@ def confidence_scenario(side: int, members: int, seed: int = 0) -> dict[str, Any
     }
 
 
+def sampled_scenario(side: int, members: int, seed: int = 0) -> dict[str, Any]:
+    """The same fires with moderate uncertainty, drawn by the sampler: rate +- 30 %,
+    appears_at +- 5 steps (what caplan ensemble writes)."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(12):
+        x, y = (int(v) for v in rng.integers(0, side, size=2))
+        rate = round(float(rng.uniform(0.3, 1.2)), 2)
+        start = int(rng.integers(5, 20))
+        uncertain = {"rate": 0.3, "appears_at": 5}
+        obstacles.append(
+            {"cells": [[x, y]], "rate": rate, "appears_at": start, "uncertain": uncertain}
+        )
+    grid = {"width": side, "height": side}
+    ranged = {"grid": grid, "start": [0, 0], "goal": [side - 1, side - 1], "obstacles": obstacles}
+    return sample(ranged, members=members, seed=seed)
+
+
 def _partition_ms(fields: Any, q: float, cfg: Config) -> float:
     """The same T_q from a (K, H, W) stack (small grids only: the stack is K fields)."""
     stack = fields.stack()
@@ -60,8 +78,9 @@ def _partition_ms(fields: Any, q: float, cfg: Config) -> float:
 def _confidence_rows(cfg: Config) -> list[dict[str, Any]]:
     side, members = (100, 10) if cfg.smoke else (1000, 50)
     rows = []
-    for q in (0.9, 1.0):
-        sc = confidence_scenario(side, members)
+    for spread, q in (("wide", 0.9), ("wide", 1.0), ("sampled", 0.9), ("sampled", 0.5)):
+        make = confidence_scenario if spread == "wide" else sampled_scenario
+        sc = make(side, members)
         sc["planner"] = {"confidence": q}
         fields = prepare(sc).member_fields
         began = time.process_time()
@@ -70,6 +89,7 @@ def _confidence_rows(cfg: Config) -> list[dict[str, Any]]:
         rows.append(
             {
                 "grid": f"{side}x{side}",
+                "spread": spread,  # wide: rates 0.2-1.5, starts 0-19; sampled: +-30 %, +-5
                 "members": members,
                 "confidence": q,
                 "end_to_end_ms": wall,
@@ -87,10 +107,10 @@ def _confidence_rows(cfg: Config) -> list[dict[str, Any]]:
 def _margin_rows(cfg: Config) -> tuple[list[dict[str, Any]], list[str]]:
     rows, problems = [], []
     for path in sorted((REPO / "examples").glob("paper-*.json")):
-        world = prepare(json.loads(path.read_text()), planner="exact_time")
-        sc = world.scenario
-        h = world.search_heuristic(sc.goal)
-        args = (world.known_field, world.moves, h, sc.start, sc.goal)
+        scenario = json.loads(path.read_text())
+        world = prepare(scenario, planner="exact_time")
+        h = world.search_heuristic(world.goal)
+        args = (world.known_field, world.moves, h, world.start, world.goal)
 
         def exact(a: Any = args, t: int = world.max_time) -> Any:
             return search_cells(*a, flowing=True, max_time=t)
@@ -103,6 +123,8 @@ def _margin_rows(cfg: Config) -> tuple[list[dict[str, Any]], list[str]]:
             problems.append(f"{path.stem}: exact_time finds a path, max_margin none")
         exact_ms = median_ms(exact, cfg.repeat)
         margin_ms = median_ms(best, cfg.repeat)
+        plan_exact = median_ms(lambda s=scenario: plan(s, planner="exact_time"), cfg.repeat)
+        plan_margin = median_ms(lambda s=scenario: plan(s, planner="max_margin"), cfg.repeat)
         rows.append(
             {
                 "scenario": path.stem,
@@ -113,6 +135,9 @@ def _margin_rows(cfg: Config) -> tuple[list[dict[str, Any]], list[str]]:
                 "exact_time_ms": exact_ms,
                 "max_margin_ms": margin_ms,
                 "ratio": ratio(margin_ms, exact_ms),
+                "plan_exact_time_ms": plan_exact,  # whole plan() calls, replans at events
+                "plan_max_margin_ms": plan_margin,
+                "plan_ratio": ratio(plan_margin, plan_exact),
                 "target_ratio": 10.0,
             }
         )
