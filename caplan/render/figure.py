@@ -38,6 +38,7 @@ from caplan.render.style import (
     field_rgb,
     route_colour,
 )
+from caplan.result import Result
 
 __all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary", "time_ticks"]
 
@@ -79,7 +80,21 @@ def summary(route: Route) -> str:
     else:
         head = f"time limit (t={route.end_time})"
     replans = f", {res.stats.replans} replan{'s' if res.stats.replans != 1 else ''}"
-    return f"{head}, length {res.path_length:.1f}{replans}"
+    return f"{head}, length {res.path_length:.1f}{replans}{_safety(res)}"
+
+
+def _safety(res: Result) -> str:
+    """Min margin where it says something, survival for an ensemble (SPEC sections 9, 10)."""
+    v = res.verified
+    out = "" if v.min_margin is None else f", min margin {v.min_margin}"
+    # an ensemble, or a world that hit the robot
+    if (
+        v.survival is not None
+        and v.members_safe is not None
+        and (v.members_safe > 1 or v.survival < 1)
+    ):
+        out += f", survival {v.survival:.0%}"
+    return out
 
 
 def _figure_size(scene: Scene, legend_rows: int, width_px: int) -> tuple[float, float]:
