@@ -346,3 +346,12 @@ def test_every_planner_keeps_the_margin(sc: dict[str, Any], m: int, name: str) -
         else:
             assert res.status == "reached"
             assert (v.min_margin, res.arrival_time) == want
+
+
+def test_max_margin_passes_the_planner_contract() -> None:
+    from caplan.plugins.planners import MaxMargin
+
+    from caplan.testing import check_planner
+
+    statuses = check_planner(MaxMargin, cases=30, seed=3)  # raises ContractError on a breach
+    assert "reached" in statuses and set(statuses) <= {"reached", "no_path", "time_limit"}
