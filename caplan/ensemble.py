@@ -55,7 +55,7 @@ IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
 T = TypeVar("T")
-NEVER_INT = int(NEVER)  # a plain int constant inside the compiled loops
+_NEVER_INT = int(NEVER)  # a plain int constant inside the compiled loops
 
 UNCERTAIN_KEYS = ("rate", "appears_at")
 """What an obstacle's ``uncertain`` object may give to ``sample``: a fraction, a step count."""
@@ -300,7 +300,7 @@ def _fill_members(
     n = 0
     for j in range(dist.shape[0]):
         d = dist[j, c]
-        if d >= NEVER_INT:
+        if d >= _NEVER_INT:
             continue
         lo = lo_a[j] + _ceil_div(d * lo_d[j], lo_n[j], lo_inv[j])
         k = n

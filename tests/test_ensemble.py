@@ -427,3 +427,14 @@ def test_sample_over_the_member_limit() -> None:
     with pytest.raises(caplan.LimitExceeded) as err:
         sample(RANGED, members=11, seed=0, limits=InputLimits(max_members=10))
     assert err.value.field == "members"
+
+
+def test_huge_rate_denominators_take_the_exact_path() -> None:
+    # 1e-11 is 1/10^11: d * den could leave int64, so each member is built on its own.
+    sc = {**BASE, "ensemble": 2, "obstacles": [{"cells": [[2, 0]], "rate": [1e-11, 0.5]}]}
+    world = caplan.prepare(sc)
+    # (the automaton would need 10^11 steps: the single-world field is the twin here)
+    truths = np.stack([caplan.occupancy_times(member_dict(sc, i)) for i in range(2)])
+    assert np.array_equal(world.member_fields.stack(), truths)
+    assert world.member_fields.obstacles == ()  # the member stack, not the hop-count form
+    assert np.array_equal(world.known_field, truths.min(axis=0))
