@@ -290,6 +290,17 @@ class Hazard(_Model):
     )
     per_step: float = Field(gt=0, allow_inf_nan=False, description="model units per time step")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _one_form_given(cls, value: Any) -> Any:
+        if isinstance(value, dict) and "arrival" not in value and "members" not in value:
+            raise PydanticCustomError(
+                "missing",
+                "Field required: give arrival (one raster) or members (one per member)",
+                {"suffix": "arrival"},
+            )
+        return value
+
     @field_validator("arrival")
     @classmethod
     def _rectangular(cls, rows: Raster | None) -> Raster | None:
@@ -476,8 +487,11 @@ def _wrong_branch(err: Any) -> bool:
 
 
 def _describe(err: Any) -> dict[str, Any]:
-    named = (err.get("ctx") or {}).get("field")  # a cross-field check names its field itself
+    ctx = err.get("ctx") or {}
+    named = ctx.get("field")  # a cross-field check names its field itself
     field = named or format_loc(_user_loc(tuple(err["loc"])))
+    if ctx.get("suffix"):  # a model's check about one of its fields
+        field = f"{field}.{ctx['suffix']}" if field else str(ctx["suffix"])
     detail: dict[str, Any] = {"field": field or None, "message": err["msg"], "type": err["type"]}
     if "input" in err and not isinstance(err["input"], dict | list):
         detail["value"] = err["input"]

@@ -270,7 +270,7 @@ BASE: dict[str, Any] = {"grid": {"walls": ["....", "...."]}, "start": [0, 0], "g
             {"ensemble": 2, "hazards": [{"per_step": 1, "members": [[[0, 1, 2, 3]] * 2]}]},
             "hazards[0].members",
         ),
-        ({"hazards": [{"per_step": 1}]}, "hazards[0]"),
+        ({"hazards": [{"per_step": 1}]}, "hazards[0].arrival"),
         (
             {
                 "ensemble": 2,
