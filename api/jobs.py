@@ -87,7 +87,8 @@ def _predict_at(value: object) -> int:
 
 
 def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
-    """``{"time": T, "occupied": [...]}`` for a body ``{"scenario": {...}, "at": T}``."""
+    """``{"time": T, "occupied": [...]}`` for a body ``{"scenario": {...}, "at": T}``; with
+    ``"probability": true``, ``{"time": T, "probability": [[p, ...], ...]}`` (SPEC 10)."""
     data = parse_json(raw, service.settings.max_json_depth)
     if not isinstance(data, dict):
         raise ScenarioError(
@@ -96,17 +97,24 @@ def predict_job(raw: bytes, service: Service) -> dict[str, Any]:
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ScenarioError(
-            f"unknown field {unknown[0]!r}; expected only {' and '.join(_KEYS)}", field=unknown[0]
+            f"unknown field {unknown[0]!r}; expected only {', '.join(_KEYS)}", field=unknown[0]
         )
-    for key in _KEYS:
+    chance = data.get("probability", False)
+    if not isinstance(chance, bool):
+        raise ScenarioError(f"probability is true or false, got {chance!r}", field="probability")
+    for key in ("scenario", "at"):
         if key not in data:
             raise ScenarioError(f"{key} is required", field=key)
     at = _predict_at(data["at"])
     scenario = data["scenario"]
+    limits = service.settings.limits()
     try:
-        occupied = predict(
-            scenario, at, registry=service.registry, limits=service.settings.limits()
-        )
+        if chance:
+            values = predict(
+                scenario, at, probability=True, registry=service.registry, limits=limits
+            )
+            return {"time": at, "probability": [[float(v) for v in row] for row in values]}
+        occupied = predict(scenario, at, registry=service.registry, limits=limits)
     except ScenarioError as exc:
         raise _prefixed(exc, "scenario") from None
     return {"time": at, "occupied": walls_rows(occupied)}

@@ -51,6 +51,9 @@ class Settings(BaseSettings):
     max_time: int = Field(
         default=_LIMITS.max_time, ge=1, description="largest limits.max_time accepted"
     )
+    max_members: int = Field(
+        default=_LIMITS.max_members, ge=1, description="most ensemble members (K) accepted"
+    )
     max_body_bytes: int = Field(default=8 * 1024 * 1024, ge=1, description="largest request body")
     max_json_depth: int = Field(default=32, ge=2, description="deepest JSON nesting accepted")
     plan_timeout_s: float = Field(default=10.0, gt=0, description="deadline of one request, s")

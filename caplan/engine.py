@@ -20,7 +20,7 @@ from caplan.plugin import ObstacleView, Proposal, Situation, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
-from caplan.verify import verify
+from caplan.verify import min_margin, verify_members
 from caplan.world import World
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
@@ -170,10 +170,19 @@ class _Run:
             executed=executed,
             obstacles_considered=list(proposal.considered),
             expanded=proposal.expanded,
+            margin=self._planned_margin(plan, executed),
         )
         self.intervals.append(interval)
         if self.on_interval is not None:
             self.on_interval(interval)
+
+    def _planned_margin(self, plan: list[Cell], executed: int) -> int | None:
+        """The least margin of the moves to execute, on the field the planner knew (unshifted:
+        the planning field is T_q - m, so its margins are m less)."""
+        if executed < 1:
+            return None
+        own = min_margin(plan[: executed + 1], self.known_field, self.world.corner_cutting)
+        return None if own is None else own - self.t + self.world.margin
 
     def _execute(self, moves: IntArray) -> bool:
         """Move the robot through the true world; True if it is hit."""
@@ -205,7 +214,9 @@ class _Run:
             path_length=length,
             trajectory=self.trajectory,
             intervals=self.intervals,
-            verified=verify(self.trajectory, self.world.true_field, self.world.corner_cutting),
+            verified=verify_members(
+                self.trajectory, self.world.member_fields, self.world.corner_cutting
+            ),
             stats=Stats(
                 planning_ms=self.planning_s * 1000.0,
                 expanded=self.expanded,

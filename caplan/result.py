@@ -28,16 +28,33 @@ class Interval(BaseModel):
     executed: int = Field(description="moves of the plan carried out before the next replan")
     obstacles_considered: list[str]
     expanded: int
+    margin: int | None = Field(
+        default=None,
+        description="least margin T - t - 1 of the executed moves against the field the planner "
+        "knew (T_q for an ensemble); null when none of their cells is ever occupied (SPEC 9)",
+    )
 
 
 class Collision(BaseModel):
     time: int
     cell: Cell
+    member: int | None = Field(
+        default=None, description="the ensemble member whose world it happens in (0 alone)"
+    )
 
 
 class Verified(BaseModel):
     collision_free: bool
     first_collision: Collision | None = None
+    min_margin: int | None = Field(
+        default=None,
+        description="least T_true(c) - t - 1 over the cells checked along the trajectory, on "
+        "the earliest member at each cell; null when none of them is ever occupied (SPEC 9)",
+    )
+    members_safe: int | None = Field(
+        default=None, description="how many members' true worlds the trajectory survives"
+    )
+    survival: float | None = Field(default=None, description="members_safe / K (SPEC 10)")
 
 
 class Stats(BaseModel):

@@ -10,12 +10,19 @@ each raising ``ScenarioError`` with the field it is about.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import cast
 
 import numpy as np
 import numpy.typing as npt
 
+from caplan.ensemble import (
+    MemberFields,
+    check_members,
+    member_fields,
+    member_models,
+    varying_obstacles,
+)
 from caplan.errors import LimitExceeded, PluginError, ScenarioError
 from caplan.field import (
     NEVER,
@@ -26,6 +33,7 @@ from caplan.field import (
 )
 from caplan.grid import walls_array
 from caplan.limits import InputLimits
+from caplan.margin import shift_field
 from caplan.plugin import (
     CostKind,
     HeuristicPlugin,
@@ -100,15 +108,25 @@ class GoalChange:
 
 @dataclass(frozen=True)
 class Fields:
-    """Everything that occupies cells over time: what is known at t = 0, and the truth."""
+    """Everything that occupies cells over time: what is known at t = 0, and the truth.
+
+    The planner's field is the planning field of SPEC sections 9 and 10: T_q of the known
+    obstacles (T itself for one member), shifted m = ``robot.margin`` steps earlier. So every
+    planner keeps the margin and the confidence by planning on it as it is, and each
+    surprise's ``occupancy`` is what the planner's field becomes with it (the engine takes
+    the minimum). ``true_field`` (T_q of everything, unshifted) is what the robot moves
+    through; ``members`` is each member's truth, which the verdict checks.
+    """
 
     walls: BoolGrid
     known_obstacles: tuple[ObstacleModel, ...]
-    known_field: IntArray  # T of what the planner knows at t = 0
-    hazard_field: IntArray | None  # T of the hazard rasters alone
-    true_field: IntArray  # T of everything, surprises included (for verification)
+    known_field: IntArray  # the planning field at t = 0: T_q - m of what is known
+    hazard_field: IntArray | None  # T of the hazard rasters alone (earliest member)
+    true_field: IntArray  # T_q of everything, surprises included (the robot's world)
     arrivals: tuple[ObstacleArrival, ...]  # surprises, by time
     goal_changes: tuple[GoalChange, ...]  # by time
+    members: MemberFields  # each member's T of everything, surprises included
+    margin: int = 0  # robot.margin: known_field is T_q - margin
 
 
 @dataclass
@@ -144,6 +162,14 @@ class World:
     @property
     def hazard_field(self) -> IntArray | None:
         return self.fields.hazard_field
+
+    @property
+    def member_fields(self) -> MemberFields:
+        return self.fields.members
+
+    @property
+    def margin(self) -> int:
+        return self.fields.margin
 
     @property
     def known_obstacles(self) -> tuple[ObstacleModel, ...]:
@@ -281,16 +307,62 @@ def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> 
     hazards = compile_hazards(scenario.hazards, walls.shape)
     arrivals, goal_changes = compile_events(scenario.events, walls, hoods, scenario.limits.max_time)
     check_unique_ids(known, arrivals)
-    known_field = build_field(walls, known, hazards)
+    if scenario.ensemble > 1:
+        known_field, members, arrivals = _ensemble_fields(scenario, walls, known, hazards, arrivals)
+        true_field = arrivals[-1].occupancy if arrivals else known_field
+    else:
+        known_field = build_field(walls, known, [h[0] for h in hazards])
+        true_field = _with_arrivals(known_field, arrivals)
+        members = MemberFields(walls.shape, 1, true_field.reshape(-1))
+    margin = scenario.robot.margin
     return Fields(
         walls=walls,
         known_obstacles=known,
-        known_field=known_field,
-        hazard_field=_min_of(hazards, walls.shape),
-        true_field=_with_arrivals(known_field, arrivals),
-        arrivals=arrivals,
+        known_field=shift_field(known_field, margin),
+        hazard_field=_min_of([np.minimum.reduce(h) for h in hazards], walls.shape),
+        true_field=true_field,
+        arrivals=_shifted(arrivals, margin),
         goal_changes=goal_changes,
+        members=members,
+        margin=margin,
     )
+
+
+def _ensemble_fields(
+    scenario: Scenario,
+    walls: BoolGrid,
+    known: tuple[ObstacleModel, ...],
+    hazards: list[list[IntArray]],
+    arrivals: tuple[ObstacleArrival, ...],
+) -> tuple[IntArray, MemberFields, tuple[ObstacleArrival, ...]]:
+    """An ensemble's T_q at t = 0, each member's truth, and the surprises as T_q so far.
+
+    T_q does not commute with adding an obstacle that varies by member, so each surprise's
+    ``occupancy`` becomes T_q of everything known once it has arrived (arrivals are sorted by
+    time; the engine's minimum with it is then exact).
+    """
+    k, q = scenario.ensemble, scenario.planner.confidence
+    per_member = [member_models(m, o, k) for m, o in zip(known, scenario.obstacles, strict=True)]
+    truth = member_fields(walls, per_member, hazards, k)
+    known_field = truth.confidence_field(q)
+    out = []
+    for arrival in arrivals:
+        spec = scenario.events[arrival.event_index]
+        assert isinstance(spec, AddObstacleEvent)
+        models = member_models(arrival.obstacle, spec.obstacle, k)
+        if len(models) == 1:
+            truth = truth.plus(arrival.occupancy)
+        else:
+            truth = truth.plus(None, *varying_obstacles(walls, [models]))
+        out.append(replace(arrival, occupancy=truth.confidence_field(q)))
+    return known_field, truth, tuple(out)
+
+
+def _shifted(arrivals: tuple[ObstacleArrival, ...], margin: int) -> tuple[ObstacleArrival, ...]:
+    """Each surprise as the planner's field sees it: m steps earlier."""
+    if margin == 0:
+        return arrivals
+    return tuple(replace(a, occupancy=shift_field(a.occupancy, margin)) for a in arrivals)
 
 
 def check_limits(scenario: Scenario, limits: InputLimits) -> None:
@@ -308,6 +380,7 @@ def check_limits(scenario: Scenario, limits: InputLimits) -> None:
     ):
         if count > limit:
             raise LimitExceeded(f"{count} {what}, more than the limit {limit}", field=what)
+    check_members(scenario, limits)
 
 
 def check_max_time(scenario: Scenario, limits: InputLimits) -> None:
@@ -339,18 +412,30 @@ def check_cell(cell: Cell, walls: BoolGrid, where: str, what: str) -> None:
 
 
 def check_free_at_start(scenario: Scenario, fields: Fields) -> None:
-    """Start and goal are free at t = 0 in the known world."""
+    """Start and goal are free at t = 0 in the known world; the start also within the margin
+    (SPEC section 9: T(start) > m, on the planning field)."""
+    m = fields.margin
     for what, cell, code in (
         ("start", scenario.start, "START_OCCUPIED"),
         ("goal", scenario.goal, "GOAL_OCCUPIED"),
     ):
-        if fields.known_field[cell[1], cell[0]] <= 0:
+        planning = int(fields.known_field[cell[1], cell[0]])  # T_q - m
+        unshifted = planning + m if planning < NEVER else planning
+        if (unshifted if what == "goal" else planning) > 0:
+            continue
+        if what == "start" and m > 0 and unshifted > 0:
             raise ScenarioError(
-                f"{what} [{cell[0]}, {cell[1]}] is occupied at t=0 (inside an obstacle's seed "
-                "or a hazard)",
-                field=what,
+                f"start [{cell[0]}, {cell[1]}] is occupied at t={unshifted}, within the "
+                f"robot's margin of {m} steps (robot.margin); the start needs T(start) > {m}",
+                field="robot.margin",
                 code=code,
             )
+        raise ScenarioError(
+            f"{what} [{cell[0]}, {cell[1]}] is occupied at t=0 (inside an obstacle's seed "
+            "or a hazard)",
+            field=what,
+            code=code,
+        )
 
 
 class _Neighborhoods:
@@ -418,32 +503,41 @@ def compile_obstacle(
             )
     assert obstacle.id is not None  # Scenario fills every id
     hood, offsets = hoods.get(obstacle.neighborhood, f"{where}.neighborhood")
+    # In an ensemble the model stands for its fastest, earliest member (what a step policy
+    # sees); caplan.ensemble.member_models gives each member's own.
+    rates = obstacle.rate if isinstance(obstacle.rate, list) else [obstacle.rate]
+    times = obstacle.appears_at if isinstance(obstacle.appears_at, list) else [obstacle.appears_at]
     return ObstacleModel(
         id=obstacle.id,
         seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
-        rate=rate_fraction(obstacle.rate),
+        rate=max(rate_fraction(r) for r in rates),
         neighborhood=hood,
-        appears_at=obstacle.appears_at if appears_at is None else appears_at,
+        appears_at=min(times) if appears_at is None else appears_at,
         max_extent=obstacle.max_extent,
         through_walls=obstacle.through_walls,
         checked_offsets=offsets,
     )
 
 
-def compile_hazards(hazards: list[Hazard], shape: tuple[int, int]) -> list[IntArray]:
-    """Each hazard raster's occupancy times (it must cover the grid exactly)."""
+def compile_hazards(hazards: list[Hazard], shape: tuple[int, int]) -> list[list[IntArray]]:
+    """Each hazard's occupancy times: one raster, or one per member (``members``). Each must
+    cover the grid exactly."""
     height, width = shape
-    out: list[IntArray] = []
+    out: list[list[IntArray]] = []
     for i, hz in enumerate(hazards):
-        rows, cols = len(hz.arrival), len(hz.arrival[0])
-        if (rows, cols) != (height, width):
-            raise ScenarioError(
-                f"arrival raster is {cols}x{rows} but the grid is {width}x{height}; "
-                "caplan does not resample",
-                field=f"hazards[{i}].arrival",
-            )
-        raw = np.array(hz.arrival, dtype=np.float64)  # None becomes NaN: never reached
-        out.append(hazard_occupancy(raw, hz.per_step))
+        where = f"hazards[{i}].arrival" if hz.members is None else f"hazards[{i}].members"
+        steps = []
+        for what, raster in hz.rasters_named():
+            rows, cols = len(raster), len(raster[0])
+            if (rows, cols) != (height, width):
+                raise ScenarioError(
+                    f"{what} raster is {cols}x{rows} but the grid is {width}x{height}; "
+                    "caplan does not resample",
+                    field=where,
+                )
+            raw = np.array(raster, dtype=np.float64)  # None becomes NaN: never reached
+            steps.append(hazard_occupancy(raw, hz.per_step))
+        out.append(steps)
     return out
 
 

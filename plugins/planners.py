@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PluginError
+from caplan.margin import max_margin_search
 from caplan.plugin import (
     PlannerPlugin,
     PlannerSetup,
@@ -24,7 +25,7 @@ from caplan.plugin import (
     step_decision_problem,
 )
 
-__all__ = ["Adaptive", "ExactLength", "ExactTime"]
+__all__ = ["Adaptive", "ExactLength", "ExactTime", "MaxMargin"]
 
 IntArray = npt.NDArray[np.int64]
 
@@ -94,3 +95,37 @@ class ExactLength(PlannerPlugin):
 
     def propose(self, situation: Situation) -> Proposal:
         return Proposal.whole(situation.search_shortest(), situation)
+
+
+class MaxMargin(PlannerPlugin):
+    """SPEC section 9. Its field is the planning field T_q - m (robot.margin m), so the largest
+    margin on it is the largest on T_q less m, and 'at least m' is 'at least 0' on it."""
+
+    name = "max_margin"
+    description = (
+        "The path with the largest safety margin against everything known, then the earliest "
+        "arrival with it (replans only at events)."
+    )
+    cost = "steps"
+
+    def propose(self, situation: Situation) -> Proposal:
+        found = max_margin_search(
+            situation.field,
+            situation.moves,
+            situation.heuristic,
+            situation.position,
+            situation.goal,
+            t0=situation.time,
+            max_time=situation.max_time,
+            deadline=situation.deadline,
+            grid=situation.grid,
+        )
+        step = 0 if found.path is None else len(found.path) - 1
+        return Proposal(
+            found.path,
+            step,
+            situation.time + step,
+            tuple(o.id for o in situation.obstacles),
+            found.expanded,
+            found.time_cut,
+        )

@@ -138,6 +138,7 @@ class HazardOptions:
     per_step: float  # raster units per time step
     offset: tuple[int, int] | None
     step_seconds: float | None  # seconds per step, when the unit says so
+    ensemble: bool = False  # the files are the members of one hazard (SPEC section 10)
 
 
 def add_map_arguments(parser: argparse.ArgumentParser) -> None:
@@ -165,6 +166,12 @@ def add_map_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_hazard_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--ensemble",
+        action="store_true",
+        help="the --hazard files are the members of one ensemble (one hazard, K members; "
+        "SPEC section 10) rather than separate hazards",
+    )
     parser.add_argument(
         "--hazard",
         action="append",
@@ -239,7 +246,10 @@ def hazard_options(args: argparse.Namespace) -> HazardOptions:
             )
         offset = (dx, dy)
     seconds = None if unit is None else value * HAZARD_UNITS[unit]
-    return HazardOptions(files, unit, value, offset, seconds)
+    ensemble = bool(getattr(args, "ensemble", False))
+    if ensemble and len(files) < 1:
+        raise ScenarioError("--ensemble needs --hazard files (one per member)", field="ensemble")
+    return HazardOptions(files, unit, value, offset, seconds, ensemble)
 
 
 def _grid_shape(data: dict[str, Any]) -> tuple[int, int]:
@@ -313,7 +323,26 @@ def inline_hazards(data: dict[str, Any], options: HazardOptions) -> dict[str, An
                 field="hazard",
             )
         hazards.append({"id": Path(name).stem, "arrival": arrival, "per_step": options.per_step})
+    if options.ensemble:
+        return _as_members(data, hazards, len(options.files))
     return {**data, "hazards": hazards}
+
+
+def _as_members(data: dict[str, Any], hazards: list[dict[str, Any]], k: int) -> dict[str, Any]:
+    """The last k hazards (the --hazard files) as the K members of one hazard."""
+    given, files = hazards[:-k], hazards[-k:]
+    if data.get("ensemble", 1) not in (1, k):
+        raise ScenarioError(
+            f"--ensemble with {k} --hazard files, but the scenario's ensemble is "
+            f"{data['ensemble']}",
+            field="ensemble",
+        )
+    member = {
+        "id": "+".join(h["id"] for h in files),
+        "members": [h["arrival"] for h in files],
+        "per_step": files[0]["per_step"],
+    }
+    return {**data, "ensemble": k, "hazards": [*given, member]}
 
 
 # --- output ---------------------------------------------------------------------------------
