@@ -27,7 +27,7 @@ from ..examples import openapi_examples
 from ..openapi import json_body
 from ..service import Service
 
-__all__ = ["NEVER_INT32", "FieldAnswer", "pack_field", "router"]
+__all__ = ["NEVER_INT32", "FieldAnswer", "field_route", "pack_field", "router"]
 
 router = APIRouter(prefix="/v1", tags=["planning"])
 

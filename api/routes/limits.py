@@ -11,7 +11,7 @@ from pydantic import BaseModel
 
 from ..deps import ServiceDep
 
-__all__ = ["Limits", "router"]
+__all__ = ["Limits", "get_limits", "router"]
 
 router = APIRouter(prefix="/v1", tags=["plugins"])
 

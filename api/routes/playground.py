@@ -17,7 +17,7 @@ from starlette.responses import Response
 from starlette.staticfiles import StaticFiles
 from starlette.types import Scope
 
-__all__ = ["PAGE_HEADERS", "STATIC_DIR", "install_playground", "router"]
+__all__ = ["PAGE_HEADERS", "STATIC_DIR", "install_playground", "page", "router"]
 
 STATIC_DIR = Path(str(resources.files("caplan.api") / "static"))
 

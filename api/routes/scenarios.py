@@ -14,7 +14,7 @@ from pydantic import BaseModel, Field
 from ..errors import error_response
 from ..examples import scenarios
 
-__all__ = ["ScenarioRow", "router"]
+__all__ = ["ScenarioRow", "get_scenario", "list_scenarios", "router"]
 
 router = APIRouter(prefix="/v1", tags=["examples"])
 

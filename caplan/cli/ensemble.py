@@ -7,6 +7,8 @@ import argparse
 from caplan.cli._common import emit_json, read_scenario_file
 from caplan.ensemble import sample
 
+__all__ = ["HELP", "NAME", "register", "run"]
+
 NAME = "ensemble"
 HELP = (
     "write an explicit K-member scenario drawn from a scenario's ranges (an obstacle's "
