@@ -222,9 +222,11 @@ def test_three_planners_compared(page: Page, server: str) -> None:
     page.get_by_test_id("compare").click()
     rows = page.get_by_test_id("compare-row")
     expect(rows).to_have_count(3, timeout=60_000)
-    for i, planner in enumerate(planners):
+    shown = [(rows.nth(i).locator("td").nth(0).text_content() or "").strip() for i in range(3)]
+    assert sorted(shown) == sorted(planners)  # in the order the service lists them
+    for planner in planners:
         want = plan(server, {**example(name), "planner": {"name": planner}})
-        cells = rows.nth(i).locator("td")
+        cells = rows.nth(shown.index(planner)).locator("td")
         expect(cells.nth(0)).to_contain_text(planner)
         expect(cells.nth(1)).to_have_text(want["status"])
         expect(cells.nth(2)).to_have_text(str(want["arrival_time"]))
