@@ -21,8 +21,8 @@ import numpy.typing as npt
 
 from caplan.kernels import (
     NEVER,
+    front_tiles,
     padded_values,
-    ring_spread,
     spread_keys,
     spread_min_into,
     sweep_keys,
@@ -251,8 +251,9 @@ def _spread_group(
     return True
 
 
-def _ring_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
-    """A single-cell, unbounded unit Moore / von Neumann obstacle through walls."""
+def _front_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
+    """A single-cell, unbounded unit Moore / von Neumann obstacle through walls: its hop count
+    is the Chebyshev / Manhattan distance, and its times fit in int64 with room to spare."""
     if not (obstacle.through_walls and obstacle.max_extent is None and len(obstacle.seed) == 1):
         return False
     shape = frozenset(map(tuple, obstacle.offsets.tolist()))
@@ -262,51 +263,49 @@ def _ring_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
     return bool(obstacle.appears_at + (height + width + 2) * q + p < 2**61)
 
 
-def _add_rings(height: int, width: int, singles: list[ObstacleModel], field: IntArray) -> None:
-    """field = min(field, T of each obstacle), each spread ring by ring as far as it matters.
+# Time tables of the fronts (fronts x hops) up to this many entries (2 MB, so they stay in cache:
+# a bigger one measured slower than dividing per cell).
+_TABLE_MAX_ENTRIES = 2**18
 
-    An obstacle stops where the ones already spread are a step ahead all round it, each at
-    least as fast in its metric: a von Neumann obstacle counts half its rate against a Moore one
-    (it may need two steps for one Moore step). Exact rates are compared through their ranks.
-    Fastest first, so that later ones stop soon.
-    """
-    moore = [frozenset(map(tuple, o.offsets.tolist())) == UNIT_MOORE for o in singles]
-    order = sorted(range(len(singles)), key=lambda i: (-singles[i].rate, not moore[i]))
-    against_moore = [o.rate if m else o.rate / 2 for o, m in zip(singles, moore, strict=True)]
-    values = sorted({o.rate for o in singles} | set(against_moore))
-    rank = {v: r for r, v in enumerate(values)}
-    ahead_of_moore = np.array([rank[v] for v in against_moore], dtype=np.int64)
-    ahead_of_vn = np.array([rank[o.rate] for o in singles], dtype=np.int64)
-    rings = np.full(height * width, NEVER, dtype=np.int64)
-    owner = np.full(height * width, -1, dtype=np.int32)
-    budget = height * width // 4
-    swept = []
-    for i in order:
-        o = singles[i]
-        done = ring_spread(
-            rings,
-            owner,
-            height,
-            width,
-            int(o.seed[0, 0]),
-            int(o.seed[0, 1]),
-            o.appears_at,
-            o.rate.numerator,
-            o.rate.denominator,
-            moore[i],
-            i,
-            ahead_of_moore if moore[i] else ahead_of_vn,
-            rank[o.rate],
-            budget,
-        )
-        if done < 0:
-            swept.append(o)  # it matters far and wide: one sweep of the grid is cheaper
-    np.minimum(field, rings.reshape(height, width), out=field)
-    walls = np.zeros((height, width), dtype=np.bool_)  # through walls: walls play no part
-    scratch: dict[int, IntArray] = {}
-    for o in swept:
-        if not _spread_group(walls, [o], field, scratch):
-            np.minimum(field, _legacy_occupancy(o, walls), out=field)
+
+def _front_table(appears: IntArray, p: IntArray, q: IntArray, hops: int) -> IntArray:
+    """table[i, d] = appears[i] + ceil(d q_i / p_i) for d = 0 .. hops (no overflow: see
+    ``_front_ready``); an empty table when it would be too big."""
+    if len(appears) * (hops + 1) > _TABLE_MAX_ENTRIES:
+        return np.zeros((len(appears), 0), dtype=np.int64)
+    d = np.arange(hops + 1, dtype=np.int64)
+    return np.ascontiguousarray(
+        appears[:, None] + (d[None, :] * q[:, None] + p[:, None] - 1) // p[:, None]
+    )
+
+
+# Tiles of 16 x 16 measured best for 100 and 1000 fronts on 1000 x 1000 (32 and 64 slower).
+_TILE_SIDE = 16
+
+
+def _add_fronts(
+    height: int,
+    width: int,
+    fronts: list[ObstacleModel],
+    field: IntArray,
+    tile: int | None = None,
+    table: bool = True,
+) -> None:
+    """field = min(field, T of each front) by closed-form distances, tile by tile
+    (``caplan.kernels.front_tiles``); ``tile`` and ``table`` are for the tests."""
+    xs = np.array([int(o.seed[0, 0]) for o in fronts], dtype=np.int64)
+    ys = np.array([int(o.seed[0, 1]) for o in fronts], dtype=np.int64)
+    diagonal = np.array(
+        [frozenset(map(tuple, o.offsets.tolist())) == UNIT_MOORE for o in fronts], dtype=np.bool_
+    )
+    appears = np.array([o.appears_at for o in fronts], dtype=np.int64)
+    p = np.array([o.rate.numerator for o in fronts], dtype=np.int64)
+    q = np.array([o.rate.denominator for o in fronts], dtype=np.int64)
+    hops = height + width
+    times = _front_table(appears, p, q, hops) if table else np.zeros((len(fronts), 0), np.int64)
+    flat = field.reshape(-1)  # a view: field is C-contiguous (built here)
+    side = tile if tile is not None else _TILE_SIDE
+    front_tiles(flat, height, width, xs, ys, diagonal, appears, p, q, times, side)
 
 
 def _add_obstacles(walls: BoolGrid, obstacles: Iterable[ObstacleModel], field: IntArray) -> None:
@@ -314,11 +313,11 @@ def _add_obstacles(walls: BoolGrid, obstacles: Iterable[ObstacleModel], field: I
     groups: dict[tuple[object, ...], list[ObstacleModel]] = {}
     for obstacle in obstacles:
         groups.setdefault(_group_key(obstacle), []).append(obstacle)
-    # An obstacle alone in its group would cost a whole-grid sweep; ring by ring it costs the
-    # area where it can still be first.
-    singles = [g[0] for g in groups.values() if len(g) == 1 and _ring_ready(g[0], height, width)]
+    # An obstacle alone in its group would cost a whole-grid sweep; by its closed-form
+    # distance it costs only the tiles where it can still be first.
+    singles = [g[0] for g in groups.values() if len(g) == 1 and _front_ready(g[0], height, width)]
     if singles:
-        _add_rings(height, width, singles, field)
+        _add_fronts(height, width, singles, field)
     taken = {id(o) for o in singles}
     scratch: dict[int, IntArray] = {}
     for group in groups.values():

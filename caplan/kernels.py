@@ -18,11 +18,18 @@ import numpy.typing as npt
 
 from caplan._jit import njit
 
-__all__ = ["NEVER", "padded_values", "ring_spread", "spread_keys", "spread_min_into", "sweep_keys"]
+__all__ = [
+    "NEVER",
+    "front_tiles",
+    "padded_values",
+    "spread_keys",
+    "spread_min_into",
+    "sweep_keys",
+]
 
 IntArray = npt.NDArray[np.int64]
 BoolGrid = npt.NDArray[np.bool_]
-I32Array = npt.NDArray[np.int32]
+FloatArray = npt.NDArray[np.float64]
 
 NEVER = np.int64(2**62)
 """Occupancy time of a cell that is never occupied (and 'unreached' for distances)."""
@@ -165,84 +172,155 @@ def spread_min_into(
 
 
 @njit
-def _ring_cell(
-    field: IntArray, owner: I32Array, i: int, t: int, me: int, ahead: IntArray, mine: int
-) -> int:
-    """Lower field[c] to t (owned by obstacle ``me``); 1 if this obstacle may still matter
-    beyond c: it is first here, ties, or the one ahead is not provably as fast (rank)."""
-    v = field[i]
-    if t < v:
-        field[i] = t
-        owner[i] = me
-        return 1
-    if v >= t:
-        return 1
-    return 1 if ahead[owner[i]] < mine else 0
+def _hops(dx: int, dy: int, diagonal: bool) -> int:
+    return max(dx, dy) if diagonal else dx + dy
 
 
 @njit
-def ring_spread(
+def _tile_max(field: IntArray, width: int, y0: int, y1: int, x0: int, x1: int) -> int:
+    top = 0
+    for y in range(y0, y1):
+        row = y * width
+        for x in range(x0, x1):
+            v = field[row + x]
+            if v > top:
+                top = v
+    return top
+
+
+# Tiles are grouped into blocks of this many a side: a block's candidates are a tile's only ones.
+_TILES_PER_BLOCK = 8
+
+# Float bounds on exact times: a relative slack far above float64 rounding keeps them safe.
+_SLACK = 1e-9
+
+
+@njit
+def _front_candidates(
+    xs: IntArray,
+    ys: IntArray,
+    diagonal: npt.NDArray[np.bool_],
+    appears: IntArray,
+    per_hop: FloatArray,
+    box: tuple[int, int, int, int],
+    top: int,
+    among: IntArray,
+    n_among: int,
+    low: FloatArray,
+    out: IntArray,
+) -> int:
+    """The fronts of ``among[:n_among]`` that may set some cell of the box (y0, y1, x0, x1
+    inclusive) into ``out``; returns how many. A front is left out when its earliest time in
+    the box is no earlier than the latest time of another front there (that one beats it in
+    every cell) or than the box's latest value already (``top``). Float bounds with slack."""
+    y0, y1, x0, x1 = box
+    best = top * (1.0 + _SLACK) + 1.0
+    for k in range(n_among):
+        i = among[k]
+        sx = xs[i]
+        sy = ys[i]
+        near = _hops(max(max(x0 - sx, sx - x1), 0), max(max(y0 - sy, sy - y1), 0), diagonal[i])
+        far = _hops(max(abs(sx - x0), abs(sx - x1)), max(abs(sy - y0), abs(sy - y1)), diagonal[i])
+        # ceil(d q / p) lies in [d q / p, d q / p + 1).
+        low[k] = (appears[i] + near * per_hop[i]) * (1.0 - _SLACK) - 1.0
+        best = min(best, (appears[i] + far * per_hop[i]) * (1.0 + _SLACK) + 1.0)
+    kept = 0
+    for k in range(n_among):
+        if low[k] < best:
+            out[kept] = among[k]
+            kept += 1
+    return kept
+
+
+@njit
+def _front_into_tile(
     field: IntArray,
-    owner: I32Array,
-    height: int,
     width: int,
+    box: tuple[int, int, int, int],
     sx: int,
     sy: int,
+    diagonal: bool,
     appears: int,
     p: int,
     q: int,
-    diagonal: bool,
-    me: int,
-    ahead: IntArray,
-    mine: int,
-    budget: int,
-) -> int:
-    """One single-cell obstacle through walls, ring by ring: field = min(field, a + ceil(k / r)).
+    times: IntArray,
+) -> None:
+    """field = min(field, appears + ceil(d q / p)) over the box (y0, y1, x0, x1 exclusive);
+    ``times[d]`` holds that value when it is not empty (a gather instead of a division)."""
+    y0, y1, x0, x1 = box
+    tabled = times.shape[0] > 0
+    for y in range(y0, y1):
+        dy = abs(y - sy)
+        row = y * width
+        for x in range(x0, x1):
+            d = _hops(abs(x - sx), dy, diagonal)
+            t = times[d] if tabled else appears + (d * q + p - 1) // p
+            if t < field[row + x]:
+                field[row + x] = t
 
-    Ring k is the square (``diagonal``: Moore) or diamond (von Neumann) at distance k from the
-    seed, where the obstacle arrives at ``a + ceil(k q / p)``. The spread ends after a ring
-    where every cell is at least one step earlier already, each by an obstacle at least as
-    fast in this obstacle's metric (``ahead[owner] >= mine``: ranks of exact rates): past that
-    ring those obstacles stay ahead. ``owner`` records who set each cell. Returns the rings
-    done, or -1 once more than ``budget`` cells are visited (rings are scattered writes: past a
-    point a whole-grid sweep is cheaper; what was written is right and stays).
+
+@njit
+def front_tiles(
+    field: IntArray,
+    height: int,
+    width: int,
+    xs: IntArray,
+    ys: IntArray,
+    diagonal: npt.NDArray[np.bool_],
+    appears: IntArray,
+    p: IntArray,
+    q: IntArray,
+    table: IntArray,
+    tile: int,
+) -> IntArray:
+    """field = min(field, a_i + ceil(d_i / r_i)) for single-cell fronts through walls.
+
+    Front i starts at (xs[i], ys[i]); d_i is the Chebyshev distance (``diagonal``: unit Moore)
+    or the Manhattan one (unit von Neumann): through walls the hop count has this closed form.
+    The grid is cut into square tiles; in each, a front is evaluated cell by cell only if its
+    earliest time in the tile can be earlier than another front's latest time there and than
+    the latest value already in the tile. Every other front is beaten (or tied) in every cell of
+    the tile by one that is evaluated, so the minimum is exact. Blocks of tiles are screened the
+    same way first: what cannot matter in a block cannot matter in any tile of it. ``table``
+    (fronts x hops) holds a_i + ceil(d q_i / p_i) when small; with no columns the kernel divides.
     """
-    visited = 0
-    reach = max(sx, width - 1 - sx, sy, height - 1 - sy)
-    if not diagonal:
-        reach = max(sx, width - 1 - sx) + max(sy, height - 1 - sy)
-    for k in range(reach + 1):
-        t = appears + (k * q + p - 1) // p
-        live = 0
-        if diagonal:
-            x0 = max(0, sx - k)
-            x1 = min(width - 1, sx + k)
-            for y in (sy - k, sy + k):
-                if 0 <= y < height:
-                    row = y * width
-                    for x in range(x0, x1 + 1):
-                        live |= _ring_cell(field, owner, row + x, t, me, ahead, mine)
-                if k == 0:
-                    break
-            y0 = max(0, sy - k + 1)
-            y1 = min(height - 1, sy + k - 1)
-            for x in (sx - k, sx + k):
-                if k > 0 and 0 <= x < width:
-                    for y in range(y0, y1 + 1):
-                        live |= _ring_cell(field, owner, y * width + x, t, me, ahead, mine)
-        else:
-            for dy in range(-k, k + 1):
-                y = sy + dy
-                if not 0 <= y < height:
-                    continue
-                dx = k - abs(dy)
-                if 0 <= sx - dx < width:
-                    live |= _ring_cell(field, owner, y * width + sx - dx, t, me, ahead, mine)
-                if dx > 0 and sx + dx < width:
-                    live |= _ring_cell(field, owner, y * width + sx + dx, t, me, ahead, mine)
-        if live == 0:
-            return k + 1
-        visited += 8 * k + 1 if diagonal else 4 * k + 1
-        if visited > budget:
-            return -1
-    return reach + 1
+    n = xs.shape[0]
+    low = np.empty(n, dtype=np.float64)
+    every = np.arange(n)
+    coarse = np.empty(n, dtype=np.int64)  # candidates of the block of tiles
+    fine = np.empty(n, dtype=np.int64)  # candidates of one tile
+    per_hop = q.astype(np.float64) / p.astype(np.float64)
+    block = tile * _TILES_PER_BLOCK
+    for by0 in range(0, height, block):
+        by1 = min(height, by0 + block)
+        for bx0 in range(0, width, block):
+            bx1 = min(width, bx0 + block)
+            top = _tile_max(field, width, by0, by1, bx0, bx1)
+            box = (by0, by1 - 1, bx0, bx1 - 1)
+            m = _front_candidates(
+                xs, ys, diagonal, appears, per_hop, box, top, every, n, low, coarse
+            )
+            for y0 in range(by0, by1, tile):
+                y1 = min(by1, y0 + tile)
+                for x0 in range(bx0, bx1, tile):
+                    x1 = min(bx1, x0 + tile)
+                    top = _tile_max(field, width, y0, y1, x0, x1)
+                    box = (y0, y1 - 1, x0, x1 - 1)
+                    k = _front_candidates(
+                        xs, ys, diagonal, appears, per_hop, box, top, coarse, m, low, fine
+                    )
+                    for c in range(k):
+                        i = fine[c]
+                        _front_into_tile(
+                            field,
+                            width,
+                            (y0, y1, x0, x1),
+                            xs[i],
+                            ys[i],
+                            diagonal[i],
+                            appears[i],
+                            p[i],
+                            q[i],
+                            table[i],
+                        )
+    return field

@@ -17,7 +17,14 @@ from caplan.plugins.neighborhoods import Custom, CustomParams, Moore, RangeParam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from caplan.field import NEVER, ObstacleModel, bfs_steps, build_field, obstacle_occupancy
+from caplan.field import (
+    NEVER,
+    ObstacleModel,
+    _add_fronts,
+    bfs_steps,
+    build_field,
+    obstacle_occupancy,
+)
 from caplan.plugin import NeighborhoodPlugin
 
 RATES = ["0.25", "0.5", "1", "2", "0.3", "1.5", "3", "0.333"]
@@ -167,11 +174,11 @@ def test_sweep_matches_queue_on_a_big_open_grid() -> None:
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31), st.integers(1, 40), st.integers(5, 60), st.integers(5, 60))
-def test_rings_of_many_distinct_rates_equal_reference(
+def test_fronts_of_many_distinct_rates_equal_reference(
     seed: int, k: int, height: int, width: int
 ) -> None:
-    # Single-cell fronts of all different rates spread ring by ring and stop where the faster
-    # ones are ahead all round; walls are in the field but must not count as "ahead".
+    # Single-cell fronts of all different rates go tile by tile, screened where faster ones
+    # win; walls are in the field (T = 0) and only lower the bound a front must beat.
     rng = np.random.default_rng(seed)
     walls = rng.random((height, width)) < 0.15
     obstacles = [
@@ -187,3 +194,36 @@ def test_rings_of_many_distinct_rates_equal_reference(
         for i in range(k)
     ]
     np.testing.assert_array_equal(build_field(walls, obstacles), reference_field(walls, obstacles))
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.integers(0, 2**31),
+    st.integers(1, 30),
+    st.integers(1, 40),
+    st.integers(1, 40),
+    st.integers(1, 5),
+    st.booleans(),
+)
+def test_front_tiles_equal_reference_at_any_tile_size(
+    seed: int, k: int, height: int, width: int, tile: int, table: bool
+) -> None:
+    # Small tiles and blocks make the screening of fronts per block and per tile do real work;
+    # both ways of timing a hop (table, division) must give the reference's exact times.
+    rng = np.random.default_rng(seed)
+    walls = rng.random((height, width)) < 0.2
+    fronts = [
+        ObstacleModel(
+            str(i),
+            np.array([[rng.integers(0, width), rng.integers(0, height)]]),
+            Fraction(int(rng.integers(1, 40)), int(rng.integers(1, 12))),
+            Moore() if rng.random() < 0.5 else VonNeumann(),
+            int(rng.integers(0, 6)),
+            None,
+            True,
+        )
+        for i in range(k)
+    ]
+    got = np.where(walls, 0, NEVER).astype(np.int64)
+    _add_fronts(height, width, fronts, got, tile=tile, table=table)
+    np.testing.assert_array_equal(got, reference_field(walls, fronts))
