@@ -1,5 +1,11 @@
 """Compile hot loops with numba when it is there (``CAPLAN_NO_JIT=1`` runs them as Python).
 
+numba is imported when a kernel first runs, not when caplan is imported: a command that plans
+nothing (``caplan --help``, ``caplan plugins``) or that is still reading its input does not
+pay the third of a second ``import numba`` costs. Until then ``njit`` hands out a stand-in; the
+first call of any stand-in turns all of them into numba dispatchers and puts those in place of
+the stand-ins in every loaded module, so that kernels calling kernels compile as one.
+
 Compiled code is cached on disk, so only the first run on a machine pays for compilation
 (tens of seconds; later processes load it in about a second). numba keeps the cache beside the
 package, or in the user's cache directory when the package is read-only, or wherever
@@ -10,7 +16,10 @@ memory in each process instead of failing (``CACHE_ENABLED`` is then False).
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
@@ -19,25 +28,85 @@ __all__ = ["CACHE_ENABLED", "JIT_ENABLED", "njit"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 JIT_ENABLED = os.environ.get("CAPLAN_NO_JIT", "").strip() not in {"1", "true", "yes"}
+if JIT_ENABLED and importlib.util.find_spec("numba") is None:  # pragma: no cover
+    JIT_ENABLED = False  # numba is a dependency; this keeps bare source trees usable
 CACHE_ENABLED = JIT_ENABLED
 
-if JIT_ENABLED:
-    try:
-        import numba
-    except ImportError:  # pragma: no cover - numba is a dependency; this keeps source trees usable
-        JIT_ENABLED = False
+_LOCK = threading.Lock()
+_PENDING: list[_Deferred] = []
+_NUMBA: Any = None  # the numba module, once a kernel has run
+
+
+def _compile(func: Callable[..., Any]) -> Any:
+    """A numba dispatcher of ``func`` (compiled on its first call, per argument types)."""
+    # nogil=True lets the service plan in threads while the event loop keeps answering.
+    global CACHE_ENABLED
+    if CACHE_ENABLED:
+        try:
+            return _NUMBA.njit(cache=True, nogil=True)(func)
+        except RuntimeError:  # numba found no writable cache directory
+            CACHE_ENABLED = False
+    return _NUMBA.njit(nogil=True)(func)
+
+
+class _Deferred:
+    """Stands in for a kernel until numba is loaded; then forwards to its dispatcher."""
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        self.func = func
+        self.dispatcher: Any = None
+        self.__name__ = func.__name__
+        self.__qualname__ = func.__qualname__
+        self.__doc__ = func.__doc__
+        self.__module__ = func.__module__
+        self.__wrapped__ = func
+
+    def __call__(self, *args: Any) -> Any:
+        dispatcher = self.dispatcher
+        if dispatcher is None:
+            _load_all()
+            dispatcher = self.dispatcher
+        return dispatcher(*args)
+
+
+def _load_all() -> None:
+    """Import numba, make every pending kernel a dispatcher, swap them in where they are named."""
+    global _NUMBA
+    with _LOCK:
+        if _NUMBA is None:
+            import numba
+
+            _NUMBA = numba
+        pending = [d for d in _PENDING if d.dispatcher is None]
+        for deferred in pending:
+            deferred.dispatcher = _compile(deferred.func)
+        _PENDING.clear()
+        if pending:
+            _swap_in(pending)
+
+
+def _swap_in(done: list[_Deferred]) -> None:
+    # numba resolves a kernel's callees from module globals when it compiles: they must be
+    # dispatchers by then, in the defining module and wherever they were imported to.
+    ids = {id(d) for d in done}
+    for module in list(sys.modules.values()):
+        names = getattr(module, "__dict__", None)
+        if not isinstance(names, dict):
+            continue
+        for name, value in list(names.items()):
+            if id(value) in ids and isinstance(value, _Deferred):
+                names[name] = value.dispatcher
+
 
 if JIT_ENABLED:
 
     def njit(func: F) -> F:
-        # nogil=True lets the service plan in threads while the event loop keeps answering.
-        global CACHE_ENABLED
-        if CACHE_ENABLED:
-            try:
-                return cast(F, numba.njit(cache=True, nogil=True)(func))
-            except RuntimeError:  # numba found no writable cache directory
-                CACHE_ENABLED = False
-        return cast(F, numba.njit(nogil=True)(func))
+        if _NUMBA is not None:
+            return cast(F, _compile(func))
+        deferred = _Deferred(func)
+        with _LOCK:
+            _PENDING.append(deferred)
+        return cast(F, deferred)
 
 else:
 
