@@ -11,11 +11,13 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from pydantic import BaseModel
+
 from caplan.errors import ScenarioError
 from caplan.result import Result
 from caplan.scenario import Grid
 
-__all__ = ["JSON", "available", "choose", "render"]
+__all__ = ["JSON", "available", "choose", "render", "result_json"]
 
 JSON = "json"
 _JSON_TYPE = "application/json"
@@ -76,16 +78,21 @@ def choose(fmt: str | None, accept: str | None) -> str:
     return JSON
 
 
-def render(result: Result, fmt: str, grid: Grid) -> tuple[str, str]:
-    """The body and media type of ``result`` in ``fmt`` (a name ``choose`` returned).
+def result_json(model: BaseModel) -> bytes:
+    """A model as JSON bytes straight from pydantic's serializer (no dict, no str, no copy)."""
+    return model.__pydantic_serializer__.to_json(model)
+
+
+def render(result: Result, fmt: str, grid: Grid) -> tuple[bytes, str]:
+    """The body (bytes) and media type of ``result`` in ``fmt`` (a name ``choose`` returned).
 
     ``grid`` gives the exporters the frame (row 0 is north), as ``caplan plan --format`` does.
     """
     if fmt == JSON:
-        return result.model_dump_json(), _JSON_TYPE
+        return result_json(result), _JSON_TYPE
     module = _exports()
     if module is None:  # pragma: no cover - choose() only offers what is there
         raise ScenarioError(f"format {fmt!r} is not installed", field="format")
     georef = module.Georef.from_grid(grid) if hasattr(module, "Georef") else None
     text = module.export_result(result, fmt, georef=georef)
-    return str(text), available()[fmt]
+    return str(text).encode(), available()[fmt]

@@ -84,8 +84,8 @@ async def plan_route(
 
     def job(deadline: float) -> tuple[bytes, str]:
         scenario, result = plan_job(raw, service, deadline)
-        text, media = formats.render(result, chosen, scenario.grid)
-        return text.encode(), media  # encoded in the thread too: answers can be megabytes
+        # Serialised in the thread too, straight to bytes: answers can be megabytes.
+        return formats.render(result, chosen, scenario.grid)
 
     body, media = await service.pool.run(job, service.pool.deadline())
     return Response(content=body, media_type=media)
@@ -139,14 +139,14 @@ async def plan_stream_route(request: Request, service: ServiceDep) -> StreamingR
         # Serialised here, in the thread: a long plan takes a while, the event loop must not wait.
         line = b'{"type":"interval","index":%d,"interval":%s}\n' % (
             count,
-            interval.model_dump_json().encode(),
+            formats.result_json(interval),
         )
         count += 1
         loop.call_soon_threadsafe(queue.put_nowait, line)
 
     def job(deadline: float) -> bytes:
         result = run_job(world, deadline, on_interval)
-        return b'{"type":"result","result":%s}\n' % result.model_dump_json().encode()
+        return b'{"type":"result","result":%s}\n' % formats.result_json(result)
 
     async def produce() -> None:
         try:
