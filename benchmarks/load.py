@@ -5,11 +5,16 @@ Everything stays on the loopback interface and stops by itself (a duration and a
     python -m benchmarks.load                      # full run: 32 clients, 60 s, --workers 2
     python -m benchmarks.load --ci                 # 10 s, exits 1 if any request failed
     python -m benchmarks.load --url http://127.0.0.1:8000   # against a server already running
+    python -m benchmarks.load --tool wrk           # the same load from wrk (C, a Lua script)
 
 It prints one JSON report: plans/s, latency p50/p95/p99 (ms), errors, the server's peak memory
 (RSS of the server process and its workers from /proc, sampled every 100 ms) and the CPU the load
 generator itself used - on a 2-core machine the clients compete with the server for the cores -
 and the server's CPU time per plan (from /proc), which does not depend on what else runs.
+
+``--tool wrk`` drives the server with wrk (a Debian package) instead of httpx: an event loop in
+C that uses a small share of the cores it measures, where the Python clients take about as much
+CPU as the server. wrk counts errors by kind (connect, read, write, timeout, non-2xx status).
 
 ``Server`` (a ``caplan serve`` subprocess on a free loopback port) is also used by the service's
 hardening tests and by ``benchmarks.fuzz``.
@@ -22,6 +27,8 @@ import asyncio
 import contextlib
 import json
 import os
+import resource
+import shutil
 import signal
 import socket
 import statistics
@@ -44,6 +51,7 @@ __all__ = [
     "paper_scenarios",
     "rss_tree",
     "run_load",
+    "run_wrk",
 ]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -350,6 +358,105 @@ def run_load(
     )
 
 
+def _lua_string(text: str) -> str:
+    """``text`` as a Lua long string: a level of ``=`` that does not occur inside it."""
+    level = 0
+    while f"]{'=' * level}]" in text:
+        level += 1
+    eq = "=" * level
+    return f"[{eq}[{text}]{eq}]"
+
+
+_WRK_DONE = r"""
+local threads = {}
+function setup(thread) table.insert(threads, thread) end
+function init(args) n = 0 end
+request = function()
+  n = n + 1
+  return wrk.format("POST", "/v1/plan", headers, bodies[(n % #bodies) + 1])
+end
+function done(summary, latency, requests)
+  local e = summary.errors
+  io.write(string.format(
+    '\n{"requests":%d,"duration_us":%d,"connect":%d,"read":%d,"write":%d,"timeout":%d,' ..
+    '"status":%d,"p50_ms":%.2f,"p95_ms":%.2f,"p99_ms":%.2f,"mean_ms":%.2f}\n',
+    summary.requests, summary.duration, e.connect, e.read, e.write, e.timeout, e.status,
+    latency:percentile(50) / 1000, latency:percentile(95) / 1000,
+    latency:percentile(99) / 1000, latency.mean / 1000))
+end
+"""
+
+
+_WRK_ERRORS = ("connect", "read", "write", "timeout", "status")
+
+
+def wrk_script(bodies: Mapping[str, bytes]) -> str:
+    """A wrk Lua script that POSTs the bodies in turn and prints a JSON summary at the end."""
+    items = ",\n".join(_lua_string(b.decode()) for b in bodies.values())
+    head = 'headers = {["Content-Type"] = "application/json"}\n'
+    return f"{head}bodies = {{\n{items}\n}}\n{_WRK_DONE}"
+
+
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_wrk(
+    url: str,
+    *,
+    clients: int = 32,
+    duration_s: float = 60.0,
+    scenarios: str = "paper-*.json",
+    server_pid: int | None = None,
+    threads: int = 1,
+) -> dict[str, Any]:
+    """The load of ``run_load`` from wrk; the report adds errors by kind and wrk's own CPU."""
+    wrk = shutil.which("wrk")
+    if wrk is None:
+        raise RuntimeError("wrk is not installed (Debian: apt-get install -y wrk)")
+    bodies = paper_scenarios(scenarios)
+    script = Path(os.environ.get("TMPDIR", "/tmp")) / f"caplan-wrk-{os.getpid()}.lua"
+    script.write_text(wrk_script(bodies))
+    try:
+        server_cpu_before = cpu_tree(server_pid) if server_pid else 0.0
+        client_before = _children_cpu_s()
+        sampler = MemorySampler(server_pid) if server_pid else None
+        command = [wrk, "-t", str(threads), "-c", str(clients), "-d", f"{duration_s:g}s"]
+        command += ["--timeout", "60s", "-s", str(script), url]
+        with sampler or contextlib.nullcontext():
+            out = subprocess.run(
+                command, capture_output=True, text=True, timeout=duration_s + 60, check=True
+            ).stdout
+        server_cpu = cpu_tree(server_pid) - server_cpu_before if server_pid else None
+        client_cpu = _children_cpu_s() - client_before
+    finally:
+        script.unlink(missing_ok=True)
+    ours = [line for line in out.splitlines() if line.startswith('{"requests"')]
+    if not ours:
+        raise RuntimeError(f"wrk printed no summary: {out[-500:]!r}")
+    summary = json.loads(ours[-1])
+    elapsed = summary["duration_us"] / 1e6
+    errors = sum(summary[k] for k in _WRK_ERRORS)
+    done = summary["requests"]
+    return {
+        "tool": "wrk",
+        "url": url,
+        "clients": clients,
+        "duration_s": round(elapsed, 2),
+        "requests": done,
+        "plans_per_s": round((done - summary["status"]) / elapsed, 1),
+        "errors": errors,
+        "errors_by_kind": {k: summary[k] for k in _WRK_ERRORS},
+        "latency_ms": {k: summary[f"{k}_ms"] for k in ("p50", "p95", "p99", "mean")},
+        "server_peak_rss_mb": round(sampler.peak / 2**20, 1) if sampler else None,
+        "server_cpu_ms_per_plan": (
+            round(1000 * server_cpu / max(1, done), 2) if server_cpu is not None else None
+        ),
+        "client_cpu_percent": round(100 * client_cpu / elapsed, 1),
+    }
+
+
 @contextlib.contextmanager
 def _target(args: argparse.Namespace) -> Iterator[tuple[str, int | None]]:
     if args.url:
@@ -374,6 +481,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="also write the report here")
     parser.add_argument("--server-log", type=Path, help="write the server's output here")
     parser.add_argument(
+        "--tool", choices=("httpx", "wrk"), default="httpx", help="the load generator"
+    )
+    parser.add_argument(
         "--ci",
         action="store_true",
         help="short run (10 s, 8 clients); exit 1 when any request failed",
@@ -385,6 +495,21 @@ def main(argv: list[str] | None = None) -> int:
         ("http://127.0.0.1", "http://localhost", "http://[::1]")
     ):
         parser.error("--url must be a loopback address")
+    if args.tool == "wrk":
+        with _target(args) as (url, pid):
+            summary = run_wrk(
+                url,
+                clients=args.clients,
+                duration_s=args.duration,
+                scenarios=args.scenarios,
+                server_pid=pid,
+            )
+        summary["workers"] = None if args.url else args.workers
+        text = json.dumps(summary, indent=2)
+        print(text)
+        if args.json:
+            args.json.write_text(text + "\n")
+        return 1 if summary["errors"] else 0
     with _target(args) as (url, pid):
         report = run_load(
             url,
