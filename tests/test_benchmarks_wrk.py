@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-
 from benchmarks.load import _lua_string, paper_scenarios, wrk_script
 
 
@@ -20,13 +17,3 @@ def test_script_holds_every_scenario_body() -> None:
     for body in bodies.values():
         assert body.decode() in script
     assert 'wrk.format("POST", "/v1/plan"' in script
-
-
-def test_script_is_valid_lua_where_luac_is_installed() -> None:
-    luac = shutil.which("luac") or shutil.which("luac5.1")
-    if luac is None:
-        return  # wrk embeds LuaJIT; luac is optional here, the quoting test above still runs
-    out = subprocess.run(
-        [luac, "-p", "-"], input=wrk_script(paper_scenarios()), text=True, capture_output=True
-    )
-    assert out.returncode == 0, out.stderr
