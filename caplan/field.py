@@ -308,20 +308,34 @@ def _add_fronts(
     front_tiles(flat, height, width, xs, ys, diagonal, appears, p, q, times, side)
 
 
+# From this many groups of single-cell fronts on, tiles beat a sweep per group (1000 x 1000:
+# a sweep about 7 ms a group, the tiles 30 ms for 100 fronts, 70 ms for 1000).
+_TILED_GROUPS = 4
+
+
+def _tiled_fronts(
+    groups: dict[tuple[object, ...], list[ObstacleModel]], height: int, width: int
+) -> list[ObstacleModel]:
+    """The obstacles to go tile by tile: every single-cell front (``_front_ready``) when their
+    groups are many, else those alone in their group (a whole-grid sweep each otherwise)."""
+    ready = [g for g in groups.values() if all(_front_ready(o, height, width) for o in g)]
+    if len(ready) >= _TILED_GROUPS:
+        return [o for g in ready for o in g]
+    return [g[0] for g in ready if len(g) == 1]
+
+
 def _add_obstacles(walls: BoolGrid, obstacles: Iterable[ObstacleModel], field: IntArray) -> None:
     height, width = walls.shape
     groups: dict[tuple[object, ...], list[ObstacleModel]] = {}
     for obstacle in obstacles:
         groups.setdefault(_group_key(obstacle), []).append(obstacle)
-    # An obstacle alone in its group would cost a whole-grid sweep; by its closed-form
-    # distance it costs only the tiles where it can still be first.
-    singles = [g[0] for g in groups.values() if len(g) == 1 and _front_ready(g[0], height, width)]
-    if singles:
-        _add_fronts(height, width, singles, field)
-    taken = {id(o) for o in singles}
+    fronts = _tiled_fronts(groups, height, width)
+    if fronts:
+        _add_fronts(height, width, fronts, field)
+    taken = {id(o) for o in fronts}
     scratch: dict[int, IntArray] = {}
     for group in groups.values():
-        if len(group) == 1 and id(group[0]) in taken:
+        if id(group[0]) in taken:
             continue
         if not _spread_group(walls, group, field, scratch):
             for obstacle in group:
