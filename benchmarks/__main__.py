@@ -1,4 +1,4 @@
-"""``python -m benchmarks [--smoke] [--only static,fronts,paper,growth]``.
+"""``python -m benchmarks [--smoke] [--only static,fronts,paper,growth,field]``.
 
 Runs caplan and its peers in this process, prints the markdown table and writes
 ``benchmarks/results/<section>.json``, ``latest.json``, ``latest.md`` and ``growth.png``
@@ -24,6 +24,7 @@ SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
     "fronts": fronts.run,
     "paper": paper.run,
     "growth": growth.run,
+    "field": growth.run_field,
 }
 
 

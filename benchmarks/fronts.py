@@ -124,15 +124,15 @@ def run(cfg: Config) -> dict[str, Any]:
                 result = plan(scenario)
                 e2e = median_ms(partial(plan, scenario), cfg.repeat)
                 world = prepare(scenario)
-                h = world.heuristic_to(world.scenario.goal)
+                h = world.heuristic_to(world.goal)
 
                 def search(w: Any = world, h: Any = h) -> Any:
                     return search_cells(
                         w.known_field,
                         w.moves,
                         h,
-                        w.scenario.start,
-                        w.scenario.goal,
+                        w.start,
+                        w.goal,
                         flowing=True,
                         max_time=w.max_time,
                     )

@@ -8,6 +8,9 @@ the predicted map at one time (``occupied_at``, what the adaptive planner and ``
 
 from __future__ import annotations
 
+import statistics
+import time
+from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -19,7 +22,7 @@ from caplan.field import ObstacleModel, build_field, occupied_at
 from caplan.plugin import NeighborhoodPlugin
 from caplan.registry import default_registry
 
-__all__ = ["obstacles", "plot", "run"]
+__all__ = ["obstacles", "plot", "run", "run_field"]
 
 FEW_RATES = ("0.25", "0.5", "1", "2")
 
@@ -63,6 +66,43 @@ def _point(n: int, k: int, distinct: bool, repeat: int) -> dict[str, Any]:
         "build_ms": build,
         "query_ms": query,
     }
+
+
+def _cpu_ms(fn: Callable[[], object], repeat: int) -> float:
+    """Median CPU time of ``fn()`` in ms: on a shared machine it moves less than wall time."""
+    fn()
+    runs = []
+    for _ in range(max(1, repeat)):
+        began = time.process_time()
+        fn()
+        runs.append((time.process_time() - began) * 1000.0)
+    return statistics.median(runs)
+
+
+def _builder(walls: np.ndarray, obs: list[ObstacleModel]) -> Callable[[], object]:
+    return lambda: build_field(walls, obs)
+
+
+def run_field(cfg: Config) -> dict[str, Any]:
+    """The field targets alone (quick): 1000 x 1000 with 100 and 1000 obstacles, 4 rates and
+    every obstacle its own rate; wall and CPU medians."""
+    n = 100 if cfg.smoke else 1000
+    counts = (10, 100) if cfg.smoke else (100, 1000)
+    walls = np.zeros((n, n), dtype=np.bool_)
+    rows = []
+    for distinct in (False, True):
+        for k in counts:
+            build = _builder(walls, obstacles(n, k, distinct=distinct))
+            rows.append(
+                {
+                    "grid": n,
+                    "obstacles": k,
+                    "distinct_rates": distinct,
+                    "build_ms": median_ms(build, cfg.repeat),
+                    "build_cpu_ms": _cpu_ms(build, cfg.repeat),
+                }
+            )
+    return {"rows": rows, "problems": []}
 
 
 def run(cfg: Config) -> dict[str, Any]:

@@ -51,9 +51,9 @@ def ratio(ours: float | None, theirs: float | None) -> float | None:
 
 
 def data_dir() -> Path:
-    """MovingAI maps: ``$CAPLAN_BENCH_DATA`` or ``../shared/data/movingai`` beside the repo."""
+    """MovingAI maps: ``$CAPLAN_BENCH_DATA`` or the repository's ``data/movingai``."""
     env = os.environ.get("CAPLAN_BENCH_DATA")
-    return Path(env) if env else REPO.parent / "shared" / "data" / "movingai"
+    return Path(env) if env else REPO / "data" / "movingai"
 
 
 def _version(dist: str) -> str | None:

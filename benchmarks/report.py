@@ -112,6 +112,25 @@ def _growth(res: dict[str, Any]) -> list[str]:
     return out
 
 
+def _field(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Field, the targets",
+        "",
+        "`build_field`, single-cell obstacles through walls, half Moore, half von Neumann. "
+        "Target: 100 obstacles <= 50 ms, 1000 <= 200 ms with every rate different.",
+        "",
+        "| grid | obstacles | rates | build ms (wall) | build ms (CPU) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        rates = "one per obstacle" if r["distinct_rates"] else "4"
+        out.append(
+            f"| {r['grid']}² | {r['obstacles']} | {rates} | {_ms(r['build_ms'])} "
+            f"| {_ms(r['build_cpu_ms'])} |"
+        )
+    return out
+
+
 def markdown(results: dict[str, Any]) -> str:
     info = results["machine"]
     lines = [
@@ -124,7 +143,13 @@ def markdown(results: dict[str, Any]) -> str:
         "Versions: " + ", ".join(f"{k} {v}" for k, v in info["versions"].items() if v) + ".",
         "",
     ]
-    makers = {"static": _static, "fronts": _fronts, "paper": _paper, "growth": _growth}
+    makers = {
+        "static": _static,
+        "fronts": _fronts,
+        "paper": _paper,
+        "growth": _growth,
+        "field": _field,
+    }
     for name, make in makers.items():
         if name in results["sections"]:
             section = results["sections"][name]
