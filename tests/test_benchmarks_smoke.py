@@ -21,7 +21,7 @@ def test_smoke_run_writes_results_and_every_answer_agrees(tmp_path: Path) -> Non
     problems = [p for s in latest["sections"].values() for p in s["problems"]]
     assert problems == []
     assert code == 0
-    assert set(latest["sections"]) == {"static", "fronts", "paper", "growth"}
+    assert set(latest["sections"]) == {"static", "fronts", "paper", "growth", "field"}
     for name in latest["sections"]:
         assert json.loads((tmp_path / f"{name}.json").read_text())["rows"]
     text = (tmp_path / "latest.md").read_text()
