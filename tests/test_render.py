@@ -345,7 +345,7 @@ def test_service_render_png(server: str, scene: Scene) -> None:
 @pytest.mark.parametrize(
     ("params", "body", "field"),
     [
-        ({"planner": "astar"}, scenario(), "planner"),
+        ({"planner": "astar"}, scenario(), "planner.name"),
         ({"at": -1}, scenario(), "at"),
         ({"compare": "adaptive,nope"}, scenario(), "compare"),
         ({}, scenario(start=[99, 0]), "start"),

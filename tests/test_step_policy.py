@@ -4,6 +4,7 @@ reduction 2 only on real cover, and what every interval reports."""
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
 from pathlib import Path
 from typing import Any
@@ -285,7 +286,9 @@ def test_the_service_answers_a_bad_reading_with_a_422() -> None:
             async with httpx.AsyncClient(transport=transport, base_url="http://caplan.test") as c:
                 return await c.post("/v1/plan", json=sc)
 
-    answer = asyncio.run(post())
+    # Its own thread, so its own event loop, whatever loop the test runner has going.
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        answer = pool.submit(lambda: asyncio.run(post())).result()
     assert answer.status_code == 422
     error = answer.json()["error"]
     assert error["field"] == "planner.step_policy.reduction1" and "nope" in error["message"]
