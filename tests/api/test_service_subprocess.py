@@ -4,66 +4,23 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
 import pytest
+from served import serve
 from service_helpers import example
 
 import caplan
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextmanager
-def serve(workers: int, log: Path, **env: str) -> Iterator[str]:
-    port = free_port()
-    cmd = [sys.executable, "-m", "caplan", "serve", "--port", str(port), "--workers", str(workers)]
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            cmd,
-            env={**os.environ, **env},
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,  # its own group: the stop below reaches its workers only
-        )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        until = time.monotonic() + 120  # a first start may compile the kernels
-        while True:
-            assert proc.poll() is None, f"caplan serve exited: {log.read_text()}"
-            try:
-                if httpx.get(f"{url}/healthz", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            assert time.monotonic() < until, f"no /healthz: {log.read_text()}"
-            time.sleep(0.1)
-        yield url
-    finally:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-
-
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     log = tmp_path_factory.mktemp("serve") / "serve.log"
-    with serve(1, log, CAPLAN_MAX_BODY_BYTES="200000") as url:
+    with serve(log, env={**os.environ, "CAPLAN_MAX_BODY_BYTES": "200000"}) as url:
         yield url
 
 
@@ -108,7 +65,7 @@ def test_errors_over_http(server: str) -> None:
 
 
 def test_two_workers_through_the_app_factory(tmp_path: Path) -> None:
-    with serve(2, tmp_path / "serve2.log") as url:
+    with serve(tmp_path / "serve2.log", workers=2) as url:
         for _ in range(4):
             r = httpx.post(f"{url}/v1/plan", json=example("quickstart"), timeout=60)
             assert r.status_code == 200 and r.json()["status"] == "reached"

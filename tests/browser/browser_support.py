@@ -10,19 +10,13 @@ from __future__ import annotations
 import base64
 import json
 import os
-import signal
-import socket
-import subprocess
-import sys
-import time
 import zlib
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import httpx
 from playwright.sync_api import Browser, Page
+from served import free_port, serve
 
 __all__ = [
     "ARTIFACTS",
@@ -60,47 +54,6 @@ def missing_chromium() -> str | None:
         "(apt-get update && apt-get install -y chromium; .ci/run does this), "
         "or set CHROMIUM_PATH to a Chromium binary"
     )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextmanager
-def serve(log: Path, env: dict[str, str] | None = None) -> Iterator[str]:
-    """``caplan serve`` on a free loopback port until the block ends; yields its base URL."""
-    port = free_port()
-    cmd = [sys.executable, "-m", "caplan", "serve", "--port", str(port)]
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            cmd,
-            env=env if env is not None else dict(os.environ),
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        until = time.monotonic() + 120  # a first start may compile the kernels
-        while True:
-            assert proc.poll() is None, f"caplan serve exited: {log.read_text()}"
-            try:
-                if httpx.get(f"{url}/healthz", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            assert time.monotonic() < until, f"no /healthz: {log.read_text()}"
-            time.sleep(0.1)
-        yield url
-    finally:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
 
 
 def example(name: str) -> dict[str, Any]:

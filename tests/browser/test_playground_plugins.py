@@ -19,7 +19,7 @@ def wind_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     # The same site test_plugin_wind builds: the wind package beside broken ones.
     site = plugin_site(tmp_path_factory, "broken-and-wind", WIND, *BROKEN)
     log = tmp_path_factory.mktemp("serve-wind") / "serve.log"
-    with serve(log, caplan_env(site)) as url:
+    with serve(log, env=caplan_env(site)) as url:
         yield url
 
 
