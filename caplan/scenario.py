@@ -15,7 +15,9 @@ from typing import Annotated, Any, Literal
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -26,16 +28,19 @@ from caplan.errors import ScenarioError, format_loc
 
 __all__ = [
     "BLOCKED_CHARS",
+    "DEFAULT_MULTI_PLANNER",
     "MAX_RATE",
     "MAX_STEPS",
     "PASSABLE_CHARS",
     "AddObstacleEvent",
+    "Agent",
     "Cell",
     "Event",
     "Grid",
     "Hazard",
     "Limits",
     "MoveGoalEvent",
+    "Multi",
     "Obstacle",
     "PlannerSpec",
     "PluginSpec",
@@ -55,6 +60,7 @@ Cell = tuple[int, int]
 # Bounds that keep every occupancy time inside int64 (NEVER is 2**62); no real scenario nears them.
 MAX_RATE = 1_000_000  # one step of it already covers any grid within the cell limits
 MAX_STEPS = 10**12  # appears_at, max_extent, and a hazard's arrival / per_step
+DEFAULT_MULTI_PLANNER = "prioritized"  # planner.name when agents are given and none is named
 
 
 class _Model(BaseModel):
@@ -388,6 +394,78 @@ class PlannerSpec(_Model):
 
 class Limits(_Model):
     max_time: int = Field(default=10_000, ge=1, description="bound on simulated time")
+    max_expansions: int | None = Field(
+        default=None,
+        ge=1,
+        description="optional bound on a planner's search work (cbs: constraint-tree nodes "
+        "expanded); past it the result is time_limit (SPEC 11)",
+    )
+
+
+def _goal_form(value: Any) -> str:
+    """Which form a goal is written in: a list of cells (empty, or its first item a pair) or
+    one cell. Choosing the form first keeps the errors about the form the user meant."""
+    if isinstance(value, list | tuple) and (not value or isinstance(value[0], list | tuple)):
+        return _GOAL_LIST
+    return _GOAL_ONE
+
+
+_GOAL_ONE, _GOAL_LIST = "one-goal", "goal-list"
+AgentGoal = Annotated[
+    Annotated[Cell, Tag(_GOAL_ONE)] | Annotated[list[Cell], Tag(_GOAL_LIST)],
+    Discriminator(_goal_form),
+]
+
+
+class Agent(_Model):
+    """One agent of a fleet (SPEC section 11): where it starts and where it may end."""
+
+    id: str | None = Field(
+        default=None, max_length=200, description="unique; defaults to the agent's list position"
+    )
+    start: Cell
+    goal: AgentGoal = Field(
+        description="one goal [x, y], or a list of goals [[x, y], ...] of which any one will do "
+        "(exits)",
+    )
+
+    @field_validator("id", mode="before")
+    @classmethod
+    def _id_as_text(cls, value: Any) -> Any:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return str(value)
+        return value
+
+    @field_validator("goal")
+    @classmethod
+    def _some_goal(cls, value: Cell | list[Cell]) -> Cell | list[Cell]:
+        if isinstance(value, list) and not value:
+            raise PydanticCustomError("invalid_agent", "a list of goals needs at least one goal")
+        return value
+
+    @property
+    def goals(self) -> list[Cell]:
+        """The goals as a list, one element for a single goal."""
+        return list(self.goal) if isinstance(self.goal, list) else [self.goal]
+
+    def goal_field(self, i: int, j: int) -> str:
+        """The field naming goal ``j`` of agent ``i`` as the user wrote it."""
+        return f"agents[{i}].goal[{j}]" if isinstance(self.goal, list) else f"agents[{i}].goal"
+
+
+class Multi(_Model):
+    """How a fleet behaves (SPEC section 11); read only when ``agents`` is given."""
+
+    at_goal: Literal["leave", "stay"] = Field(
+        default="leave",
+        description="leave: an agent occupies its goal at its arrival step and is gone from the "
+        "next one (an exit); stay: it stays on its goal for ever (the MAPF benchmarks' rule)",
+    )
+    order: Literal["given", "far_first"] = Field(
+        default="given",
+        description="the order prioritized plans the agents in: as listed, or the agent "
+        "farthest from its goal first",
+    )
 
 
 class Scenario(_Model):
@@ -399,14 +477,73 @@ class Scenario(_Model):
         default=1, ge=1, description="K: the number of member worlds (SPEC section 10)"
     )
     grid: Grid
-    start: Cell
-    goal: Cell
+    start: Cell | None = Field(default=None, description="the robot's start; not with agents")
+    goal: Cell | None = Field(default=None, description="the robot's goal; not with agents")
+    agents: list[Agent] | None = Field(
+        default=None,
+        min_length=1,
+        description="many agents instead of start/goal (SPEC section 11)",
+    )
+    multi: Multi = Field(default_factory=Multi)
     obstacles: list[Obstacle] = Field(default_factory=list)
     hazards: list[Hazard] = Field(default_factory=list)
     robot: Robot = Field(default_factory=Robot)
     events: list[Event] = Field(default_factory=list)
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
     limits: Limits = Field(default_factory=Limits)
+
+    @model_validator(mode="after")
+    def _one_robot_or_agents(self) -> Scenario:
+        if self.agents is not None:
+            if self.start is not None or self.goal is not None:
+                raise PydanticCustomError(
+                    "invalid_scenario",
+                    "give either agents or start and goal, not both",
+                    {"field": "agents"},
+                )
+            return self
+        for name in ("start", "goal"):
+            if getattr(self, name) is None:
+                raise PydanticCustomError(
+                    "missing",
+                    "Field required: give start and goal (one robot) or agents (many)",
+                    {"field": name},
+                )
+        return self
+
+    @model_validator(mode="after")
+    def _agent_ids(self) -> Scenario:
+        seen: dict[str, int] = {}
+        for i, agent in enumerate(self.agents or []):
+            if agent.id is None:
+                agent.id = str(i)
+            if agent.id in seen:
+                raise PydanticCustomError(
+                    "invalid_agent",
+                    "agent id '{id}' is also agents[{other}]'s; agent ids are unique",
+                    {"id": agent.id, "other": seen[agent.id], "field": f"agents[{i}].id"},
+                )
+            seen[agent.id] = i
+        return self
+
+    @model_validator(mode="after")
+    def _multi_planner_default(self) -> Scenario:
+        # With agents and no planner named, the default is the multi-agent one (SPEC 11).
+        if self.agents is not None and "name" not in self.planner.model_fields_set:
+            self.planner.name = DEFAULT_MULTI_PLANNER
+        return self
+
+    @property
+    def robot_start(self) -> Cell:
+        """The one robot's start (a scenario without agents has one)."""
+        assert self.start is not None, "a scenario with agents has no single start"
+        return self.start
+
+    @property
+    def robot_goal(self) -> Cell:
+        """The one robot's goal (a scenario without agents has one)."""
+        assert self.goal is not None, "a scenario with agents has no single goal"
+        return self.goal
 
     @model_validator(mode="after")
     def _fill_ids(self) -> Scenario:
@@ -465,7 +602,7 @@ def _user_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
     return tuple(
         part
         for i, part in enumerate(loc)
-        if part not in _SCALAR_TAGS | _LIST_TAGS
+        if part not in _SCALAR_TAGS | _LIST_TAGS | {_GOAL_ONE, _GOAL_LIST}
         and not (
             i >= 2
             and loc[i - 2] == "events"

@@ -78,6 +78,7 @@ __all__ = [
     "compile_moves",
     "compile_obstacle",
     "compile_world",
+    "endpoints",
     "neighborhood_offsets",
 ]
 
@@ -267,8 +268,8 @@ def compile_world(
     )
     return World(
         fields=fields,
-        start=scenario.start,
-        goal=scenario.goal,
+        start=scenario.robot_start,
+        goal=scenario.robot_goal,
         moves=moves,
         corner_cutting=scenario.robot.corner_cutting,
         planner=planner,
@@ -290,8 +291,8 @@ def compile_fields(
     limits = limits or InputLimits()
     check_limits(scenario, limits)
     walls = walls_array(scenario.grid)
-    for what in ("start", "goal"):
-        check_cell(getattr(scenario, what), walls, what, what)
+    for cell, where, what in endpoints(scenario):
+        check_cell(cell, walls, where, what)
     check_max_time(scenario, limits)
     fields = _compile_fields(scenario, walls, registry or default_registry())
     check_free_at_start(scenario, fields)
@@ -415,27 +416,37 @@ def check_free_at_start(scenario: Scenario, fields: Fields) -> None:
     """Start and goal are free at t = 0 in the known world; the start also within the margin
     (SPEC section 9: T(start) > m, on the planning field)."""
     m = fields.margin
-    for what, cell, code in (
-        ("start", scenario.start, "START_OCCUPIED"),
-        ("goal", scenario.goal, "GOAL_OCCUPIED"),
-    ):
+    for cell, where, what in endpoints(scenario):
+        code = "START_OCCUPIED" if what == "start" else "GOAL_OCCUPIED"
         planning = int(fields.known_field[cell[1], cell[0]])  # T_q - m
         unshifted = planning + m if planning < NEVER else planning
         if (unshifted if what == "goal" else planning) > 0:
             continue
         if what == "start" and m > 0 and unshifted > 0:
             raise ScenarioError(
-                f"start [{cell[0]}, {cell[1]}] is occupied at t={unshifted}, within the "
-                f"robot's margin of {m} steps (robot.margin); the start needs T(start) > {m}",
-                field="robot.margin",
+                f"{where} [{cell[0]}, {cell[1]}] is occupied at t={unshifted}, within the "
+                f"robot's margin of {m} steps (robot.margin); a start needs T(start) > {m}",
+                field="robot.margin" if where == "start" else where,
                 code=code,
             )
         raise ScenarioError(
             f"{what} [{cell[0]}, {cell[1]}] is occupied at t=0 (inside an obstacle's seed "
             "or a hazard)",
-            field=what,
+            field=where,
             code=code,
         )
+
+
+def endpoints(scenario: Scenario) -> list[tuple[Cell, str, str]]:
+    """Every start and goal with the field naming it and what it is (start or goal): the
+    robot's two, or each agent's start and goals (``agents[3].start``, ``agents[1].goal[0]``)."""
+    if scenario.agents is None:
+        return [(scenario.robot_start, "start", "start"), (scenario.robot_goal, "goal", "goal")]
+    out: list[tuple[Cell, str, str]] = []
+    for i, agent in enumerate(scenario.agents):
+        out.append((agent.start, f"agents[{i}].start", "start"))
+        out.extend((g, agent.goal_field(i, j), "goal") for j, g in enumerate(agent.goals))
+    return out
 
 
 class _Neighborhoods:

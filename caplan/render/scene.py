@@ -153,7 +153,7 @@ def build_scene(
         surprise_field = np.full(world.walls.shape, NEVER, dtype=np.int64)
         for arrival in world.arrivals:
             np.minimum(surprise_field, arrival.occupancy, out=surprise_field)
-    goals = [(0, model.goal)] + [(g.at, g.goal) for g in world.goal_changes]
+    goals = [(0, model.robot_goal)] + [(g.at, g.goal) for g in world.goal_changes]
     return Scene(
         name=name or model.name or "scenario",
         walls=world.walls,
@@ -161,7 +161,7 @@ def build_scene(
         surprise_field=surprise_field,
         obstacles=tuple(obstacles),
         has_hazards=world.hazard_field is not None,
-        start=model.start,
+        start=model.robot_start,
         goals=tuple(goals),
         routes=tuple(routes),
     )
