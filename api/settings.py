@@ -54,6 +54,9 @@ class Settings(BaseSettings):
     max_members: int = Field(
         default=_LIMITS.max_members, ge=1, description="most ensemble members (K) accepted"
     )
+    max_agents: int = Field(
+        default=_LIMITS.max_agents, ge=1, description="most agents in a scenario (SPEC 11)"
+    )
     max_body_bytes: int = Field(default=8 * 1024 * 1024, ge=1, description="largest request body")
     max_json_depth: int = Field(default=32, ge=2, description="deepest JSON nesting accepted")
     plan_timeout_s: float = Field(default=10.0, gt=0, description="deadline of one request, s")

@@ -16,7 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
-from caplan.plugin import ObstacleView, Proposal, Situation, plugin_call
+from caplan.multi.run import run_fleet
+from caplan.plugin import MultiPlannerPlugin, ObstacleView, Proposal, Situation, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
@@ -303,5 +304,8 @@ def run(
     deadline: float | None = None,
     on_interval: IntervalCallback | None = None,
 ) -> Result:
-    """Simulate the scenario of ``world`` to its end and return the result (SPEC section 6)."""
+    """Simulate the scenario of ``world`` to its end and return the result (SPEC section 6);
+    a fleet (a planner for many agents) runs through its own loop (SPEC section 11)."""
+    if isinstance(world.planner, MultiPlannerPlugin):
+        return run_fleet(world, deadline=deadline, on_interval=on_interval)
     return _Run(world, deadline, on_interval).run()

@@ -15,3 +15,4 @@ class InputLimits:
     max_hazards: int = 16
     max_time: int = 1_000_000
     max_members: int = 100  # ensemble members K (each is a field of the grid's size)
+    max_agents: int = 1_000  # agents in one scenario (SPEC 11)

@@ -35,6 +35,7 @@ import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
 
 from caplan.errors import BrokenPluginError, CaplanError
+from caplan.multi.problem import MultiOutcome, MultiProblem
 from caplan.search import (
     KernelHeuristic,
     Moves,
@@ -48,8 +49,11 @@ __all__ = [
     "API_VERSION",
     "GROUPS",
     "CostKind",
+    "FleetOrder",
     "HeuristicPlugin",
     "KernelForm",
+    "MultiPlannerPlugin",
+    "MultiSituation",
     "NeighborhoodPlugin",
     "NoParams",
     "ObstacleView",
@@ -364,6 +368,50 @@ class PlannerPlugin(Plugin):
 
     def propose(self, situation: Situation) -> Proposal:
         raise NotImplementedError
+
+
+FleetOrder = Literal["given", "far_first"]
+
+
+@dataclass(frozen=True)
+class MultiSituation:
+    """What a planner for many agents is given at each replanning time (SPEC section 11).
+
+    ``problem`` holds the agents still moving, each from where it stands at ``time`` (its
+    ``t0``), on the planning field known then (T_q - m, surprises so far included), with the
+    agents that already stopped reserved (``problem.reserved``: with ``stay`` the arrived ones
+    on their goals for ever, and any agent left without a path on its cell). ``agents`` gives
+    each planned agent's position in the scenario's list and ``ids`` its id.
+    """
+
+    time: int
+    problem: MultiProblem
+    agents: tuple[int, ...]
+    ids: tuple[str, ...]
+    order: FleetOrder  # multi.order
+    max_expansions: int | None  # limits.max_expansions
+    deadline: float | None  # a time.monotonic() value
+
+
+class MultiPlannerPlugin(PlannerPlugin):
+    """A planner for many agents: plans every moving agent at once (``propose_all``).
+
+    The engine runs a fleet with it when the scenario gives ``agents`` (and refuses it
+    without them); a planner of this kind is chosen by what it is, never by its name. Its
+    outcome holds one plan per agent of ``situation.problem``, in that order, each starting on
+    the agent's cell at ``situation.time``; the engine checks the plans, executes them through
+    the true world up to the next surprise, and verifies the whole run independently.
+    """
+
+    cost = "steps"
+
+    def propose_all(self, situation: MultiSituation) -> MultiOutcome:
+        raise NotImplementedError
+
+    def propose(self, situation: Situation) -> Proposal:
+        raise CaplanError(
+            f"planner {self.name!r} plans many agents: give the scenario agents", field="planner"
+        )
 
 
 GROUPS: dict[str, type[Plugin]] = {

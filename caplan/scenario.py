@@ -397,8 +397,8 @@ class Limits(_Model):
     max_expansions: int | None = Field(
         default=None,
         ge=1,
-        description="optional bound on a planner's search work (cbs: constraint-tree nodes "
-        "expanded); past it the result is time_limit (SPEC 11)",
+        description="optional bound on a planner's search work: the states the agents' "
+        "safe-interval searches expand, all together; past it the result is time_limit (SPEC 11)",
     )
 
 

@@ -19,18 +19,20 @@ import numpy.typing as npt
 
 from caplan.ensemble import MemberFields
 from caplan.field import NEVER
-from caplan.result import Collision, Verified
+from caplan.result import AgentConflict, Collision, Verified
 from caplan.scenario import Cell
 
 __all__ = [
     "CheckedPairs",
     "Fields",
+    "agent_conflicts",
     "checked_pairs",
     "first_collision",
     "illegal_move",
     "interval_margins",
     "min_margin",
     "verify",
+    "verify_fleet",
     "verify_members",
 ]
 
@@ -157,6 +159,15 @@ def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
     return None
 
 
+def _member_verdict(
+    trajectory: Sequence[Cell], fields: IntArray | MemberFields, corner_cutting: bool
+) -> tuple[list[Collision | None], int | None]:
+    """Each member's first collision and the least margin, of one trajectory."""
+    pairs = checked_pairs(trajectory, corner_cutting)
+    times_at = _times_at(pairs, fields)
+    return _collisions(times_at, pairs), _least_margin(times_at, pairs)
+
+
 def verify_members(
     trajectory: Sequence[Cell], member_fields: Fields, corner_cutting: bool
 ) -> Verified:
@@ -164,20 +175,124 @@ def verify_members(
 
     ``first_collision`` is the earliest over members (the lowest member on a tie).
     """
-    fields = _stacked(member_fields)
-    pairs = checked_pairs(trajectory, corner_cutting)
-    times_at = _times_at(pairs, fields)
-    hits = _collisions(times_at, pairs)
+    hits, least = _member_verdict(trajectory, _stacked(member_fields), corner_cutting)
+    return _verdict(hits, least)
+
+
+def _verdict(hits: list[Collision | None], least: int | None) -> Verified:
     found = [h for h in hits if h is not None]
     first = min(found, key=lambda h: (h.time, h.member)) if found else None
     safe = len(hits) - len(found)
     return Verified(
         collision_free=not found,
         first_collision=first,
-        min_margin=_least_margin(times_at, pairs),
+        min_margin=least,
         members_safe=safe,
         survival=safe / len(hits),
     )
+
+
+def verify_fleet(
+    trajectories: Sequence[Sequence[Cell]],
+    stays: Sequence[bool],
+    ids: Sequence[str],
+    member_fields: Fields,
+    corner_cutting: bool,
+) -> tuple[Verified, list[Verified]]:
+    """The verdict on a fleet (SPEC section 11) and each agent's own hazard verdict.
+
+    Each agent's trajectory ends at its arrival (hazards bind it until then) or where its run
+    ended. ``stays[i]``: after its last cell agent i stays there for ever (``stay``, or it
+    never arrived); else it is gone (``leave``). The fleet is collision free when no two agents
+    conflict and no agent meets a hazard in any member; ``members_safe`` counts the members in
+    which every agent survives, ``first_collision`` is the earliest over agents and members.
+    """
+    fields = _stacked(member_fields)
+    per_agent = [_member_verdict(tr, fields, corner_cutting) for tr in trajectories]
+    own = [_verdict(hits, least) for hits, least in per_agent]
+    conflicts = agent_conflicts(trajectories, stays, ids)
+    members = len(per_agent[0][0]) if per_agent else 1
+    safe = sum(all(hits[m] is None for hits, _ in per_agent) for m in range(members))
+    found = [
+        (h.time, h.member or 0, i, h)
+        for i, v in enumerate(own)
+        if (h := v.first_collision) is not None
+    ]
+    first = None
+    if found:
+        _, _, i, hit = min(found, key=lambda f: f[:3])
+        first = hit.model_copy(update={"agent": ids[i]})
+    margins = [v.min_margin for v in own if v.min_margin is not None]
+    verdict = Verified(
+        collision_free=not found and not conflicts,
+        first_collision=first,
+        min_margin=min(margins) if margins else None,
+        members_safe=safe,
+        survival=safe / members,
+        agent_conflicts=conflicts,
+    )
+    return verdict, own
+
+
+def _standing(trajectory: Sequence[Cell], stays: bool, t: int) -> Cell | None:
+    """Where an agent stands at ``t``: its trajectory, then its last cell or nowhere (gone)."""
+    if t < len(trajectory):
+        return trajectory[t]
+    return trajectory[-1] if stays and trajectory else None
+
+
+def agent_conflicts(
+    trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool], ids: Sequence[str]
+) -> list[AgentConflict]:
+    """Every vertex and swap conflict between agents, from their trajectories alone.
+
+    Two agents on one cell at t conflict (reported once, at the first t of a run of such
+    steps); so do two agents that swap cells between t and t + 1. Ordered by time, then the
+    agents' places in the list, a vertex conflict before a swap.
+    """
+    horizon = max((len(tr) for tr in trajectories), default=0)
+    found: list[tuple[int, int, int, int, AgentConflict]] = []
+    sharing_before: set[tuple[int, int]] = set()
+    for t in range(horizon):
+        now = [_standing(tr, s, t) for tr, s in zip(trajectories, stays, strict=True)]
+        sharing = _pairs_on_one_cell(now)
+        for a, b in sorted(sharing - sharing_before):
+            cell = now[a]
+            assert cell is not None
+            conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), cell=cell)
+            found.append((t, a, b, 0, conflict))
+        sharing_before = sharing
+        if t + 1 < horizon:
+            later = [_standing(tr, s, t + 1) for tr, s in zip(trajectories, stays, strict=True)]
+            for a, b in _swapping(now, later):
+                p, q = now[a], now[b]
+                assert p is not None and q is not None
+                conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), edge=(p, q))
+                found.append((t, a, b, 1, conflict))
+    found.sort(key=lambda f: f[:4])
+    return [f[4] for f in found]
+
+
+def _pairs_on_one_cell(cells: Sequence[Cell | None]) -> set[tuple[int, int]]:
+    on: dict[Cell, list[int]] = {}
+    for i, c in enumerate(cells):
+        if c is not None:
+            on.setdefault(c, []).append(i)
+    return {(a, b) for group in on.values() for k, a in enumerate(group) for b in group[k + 1 :]}
+
+
+def _swapping(now: Sequence[Cell | None], later: Sequence[Cell | None]) -> list[tuple[int, int]]:
+    """Pairs a < b with a going p -> q and b going q -> p between two times (p != q)."""
+    at: dict[Cell, list[int]] = {}
+    for i, c in enumerate(now):
+        if c is not None:
+            at.setdefault(c, []).append(i)
+    out: list[tuple[int, int]] = []
+    for a, (p, q) in enumerate(zip(now, later, strict=True)):
+        if p is None or q is None or p == q:
+            continue
+        out.extend((a, b) for b in at.get(q, ()) if b > a and later[b] == p)
+    return out
 
 
 def verify(trajectory: Sequence[Cell], true_field: IntArray, corner_cutting: bool) -> Verified:

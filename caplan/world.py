@@ -34,9 +34,12 @@ from caplan.field import (
 from caplan.grid import walls_array
 from caplan.limits import InputLimits
 from caplan.margin import shift_field
+from caplan.multi.problem import AtGoal
 from caplan.plugin import (
     CostKind,
+    FleetOrder,
     HeuristicPlugin,
+    MultiPlannerPlugin,
     NeighborhoodPlugin,
     ObstacleView,
     PlannerPlugin,
@@ -61,6 +64,7 @@ from caplan.search import KernelHeuristic, Moves
 
 __all__ = [
     "Fields",
+    "Fleet",
     "GoalChange",
     "ObstacleArrival",
     "World",
@@ -70,10 +74,12 @@ __all__ = [
     "check_free_at_start",
     "check_limits",
     "check_max_time",
+    "check_planner_fits",
     "check_unique_ids",
     "choose_heuristic",
     "compile_events",
     "compile_fields",
+    "compile_fleet",
     "compile_hazards",
     "compile_moves",
     "compile_obstacle",
@@ -130,9 +136,28 @@ class Fields:
     margin: int = 0  # robot.margin: known_field is T_q - margin
 
 
+@dataclass(frozen=True)
+class Fleet:
+    """The agents of a scenario (SPEC section 11), checked: ids, starts, goals, rules."""
+
+    ids: tuple[str, ...]
+    starts: tuple[Cell, ...]
+    goals: tuple[tuple[Cell, ...], ...]  # each agent's goals (any one will do)
+    at_goal: AtGoal
+    order: FleetOrder
+    max_expansions: int | None
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
 @dataclass
 class World:
-    """A scenario compiled: what the engine runs and what it verifies against."""
+    """A scenario compiled: what the engine runs and what it verifies against.
+
+    With agents, ``fleet`` holds them and ``start``/``goal`` are the first agent's start and
+    first goal (what a single-robot reader of the world, such as a picture, may show).
+    """
 
     fields: Fields
     start: Cell
@@ -145,6 +170,7 @@ class World:
     heuristic_name: str
     heuristic_scale: float  # the factor that makes the heuristic admissible for the cost
     max_time: int
+    fleet: Fleet | None = None
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
 
     # The fields' arrays under their usual names (every caller reads them).
@@ -261,15 +287,23 @@ def compile_world(
     """Check ``scenario`` against itself and the installed plugins; build its arrays."""
     registry = registry or default_registry()
     fields = compile_fields(scenario, registry, limits)
+    fleet = compile_fleet(scenario)
     moves = compile_moves(scenario.robot, registry)
     planner = build_planner(scenario.planner, registry, moves, scenario.limits.max_time)
+    check_planner_fits(planner, scenario)
     heuristic, heuristic_name, scale = choose_heuristic(
         scenario.planner, registry, moves, planner.cost
     )
+    start, goal = (
+        (scenario.robot_start, scenario.robot_goal)
+        if fleet is None
+        else (fleet.starts[0], fleet.goals[0][0])
+    )
     return World(
         fields=fields,
-        start=scenario.robot_start,
-        goal=scenario.robot_goal,
+        start=start,
+        goal=goal,
+        fleet=fleet,
         moves=moves,
         corner_cutting=scenario.robot.corner_cutting,
         planner=planner,
@@ -297,6 +331,77 @@ def compile_fields(
     fields = _compile_fields(scenario, walls, registry or default_registry())
     check_free_at_start(scenario, fields)
     return fields
+
+
+def compile_fleet(scenario: Scenario) -> Fleet | None:
+    """The scenario's agents as a ``Fleet`` (None for one robot); their cells are checked
+    against the grid and the field by ``compile_fields``, the rules between agents here."""
+    if scenario.agents is None:
+        return None
+    agents = scenario.agents
+    _check_distinct_starts(scenario)
+    if scenario.multi.at_goal == "stay":
+        _check_own_goals(scenario)
+    for i, event in enumerate(scenario.events):
+        if not isinstance(event, AddObstacleEvent):
+            raise ScenarioError(
+                "move_goal events are for one robot; with agents give each agent its goals "
+                "(or several exits) instead",
+                field=f"events[{i}]",
+            )
+    return Fleet(
+        ids=tuple(str(a.id) for a in agents),
+        starts=tuple(a.start for a in agents),
+        goals=tuple(tuple(a.goals) for a in agents),
+        at_goal=scenario.multi.at_goal,
+        order=scenario.multi.order,
+        max_expansions=scenario.limits.max_expansions,
+    )
+
+
+def _check_distinct_starts(scenario: Scenario) -> None:
+    seen: dict[Cell, int] = {}
+    for i, agent in enumerate(scenario.agents or []):
+        if agent.start in seen:
+            raise ScenarioError(
+                f"start {list(agent.start)} is also agents[{seen[agent.start]}]'s start; "
+                "agents start on distinct cells",
+                field=f"agents[{i}].start",
+            )
+        seen[agent.start] = i
+
+
+def _check_own_goals(scenario: Scenario) -> None:
+    """With ``stay`` two agents cannot both end on one single goal (SPEC section 11)."""
+    owner: dict[Cell, int] = {}
+    for i, agent in enumerate(scenario.agents or []):
+        goals = agent.goals
+        if len(goals) != 1:
+            continue
+        if goals[0] in owner:
+            raise ScenarioError(
+                f"goal {list(goals[0])} is also agents[{owner[goals[0]]}]'s only goal; with "
+                "multi.at_goal 'stay' each agent needs a goal of its own",
+                field=f"agents[{i}].goal",
+            )
+        owner[goals[0]] = i
+
+
+def check_planner_fits(planner: PlannerPlugin, scenario: Scenario) -> None:
+    """A planner for many agents takes agents, any other one robot: told apart by capability."""
+    many = isinstance(planner, MultiPlannerPlugin)
+    if many and scenario.agents is None:
+        raise ScenarioError(
+            f"planner {scenario.planner.name!r} plans many agents; give the scenario agents "
+            "(or choose a single-robot planner)",
+            field="planner.name",
+        )
+    if not many and scenario.agents is not None:
+        raise ScenarioError(
+            f"planner {scenario.planner.name!r} plans one robot; with agents choose a planner "
+            "for many agents (see caplan plugins), or leave planner.name unset",
+            field="planner.name",
+        )
 
 
 def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> Fields:
@@ -382,6 +487,11 @@ def check_limits(scenario: Scenario, limits: InputLimits) -> None:
         if count > limit:
             raise LimitExceeded(f"{count} {what}, more than the limit {limit}", field=what)
     check_members(scenario, limits)
+    agents = len(scenario.agents or [])
+    if agents > limits.max_agents:
+        raise LimitExceeded(
+            f"{agents} agents, more than the limit {limits.max_agents}", field="agents"
+        )
 
 
 def check_max_time(scenario: Scenario, limits: InputLimits) -> None:
