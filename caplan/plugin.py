@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
 
-from caplan.errors import BrokenPluginError, CaplanError
+from caplan.errors import BrokenPluginError, CaplanError, ScenarioError
 from caplan.multi.problem import MultiOutcome, MultiProblem
 from caplan.search import (
     KernelHeuristic,
@@ -65,6 +65,7 @@ __all__ = [
     "StepContext",
     "StepDecision",
     "StepPolicyPlugin",
+    "check_planner_kind",
     "offset_lengths",
     "plugin_call",
     "step_context",
@@ -411,6 +412,24 @@ class MultiPlannerPlugin(PlannerPlugin):
     def propose(self, situation: Situation) -> Proposal:
         raise CaplanError(
             f"planner {self.name!r} plans many agents: give the scenario agents", field="planner"
+        )
+
+
+def check_planner_kind(planner: PlannerPlugin, name: str, *, agents: bool) -> None:
+    """A planner for many agents takes agents, any other one robot: told apart by what the
+    planner is (``MultiPlannerPlugin``), never by its name."""
+    many = isinstance(planner, MultiPlannerPlugin)
+    if many and not agents:
+        raise ScenarioError(
+            f"planner {name!r} plans many agents; give the scenario agents (or choose a "
+            "single-robot planner)",
+            field="planner.name",
+        )
+    if not many and agents:
+        raise ScenarioError(
+            f"planner {name!r} plans one robot; with agents choose a planner for many agents "
+            "(see caplan plugins), or leave planner.name unset",
+            field="planner.name",
         )
 
 

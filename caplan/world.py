@@ -39,12 +39,12 @@ from caplan.plugin import (
     CostKind,
     FleetOrder,
     HeuristicPlugin,
-    MultiPlannerPlugin,
     NeighborhoodPlugin,
     ObstacleView,
     PlannerPlugin,
     PlannerSetup,
     StepPolicyPlugin,
+    check_planner_kind,
     plugin_call,
 )
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
@@ -74,7 +74,6 @@ __all__ = [
     "check_free_at_start",
     "check_limits",
     "check_max_time",
-    "check_planner_fits",
     "check_unique_ids",
     "choose_heuristic",
     "compile_events",
@@ -290,7 +289,7 @@ def compile_world(
     fleet = compile_fleet(scenario)
     moves = compile_moves(scenario.robot, registry)
     planner = build_planner(scenario.planner, registry, moves, scenario.limits.max_time)
-    check_planner_fits(planner, scenario)
+    check_planner_kind(planner, scenario.planner.name, agents=scenario.agents is not None)
     heuristic, heuristic_name, scale = choose_heuristic(
         scenario.planner, registry, moves, planner.cost
     )
@@ -385,23 +384,6 @@ def _check_own_goals(scenario: Scenario) -> None:
                 field=f"agents[{i}].goal",
             )
         owner[goals[0]] = i
-
-
-def check_planner_fits(planner: PlannerPlugin, scenario: Scenario) -> None:
-    """A planner for many agents takes agents, any other one robot: told apart by capability."""
-    many = isinstance(planner, MultiPlannerPlugin)
-    if many and scenario.agents is None:
-        raise ScenarioError(
-            f"planner {scenario.planner.name!r} plans many agents; give the scenario agents "
-            "(or choose a single-robot planner)",
-            field="planner.name",
-        )
-    if not many and scenario.agents is not None:
-        raise ScenarioError(
-            f"planner {scenario.planner.name!r} plans one robot; with agents choose a planner "
-            "for many agents (see caplan plugins), or leave planner.name unset",
-            field="planner.name",
-        )
 
 
 def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> Fields:

@@ -13,7 +13,7 @@ from caplan.multi.prioritized import prioritized
 from caplan.multi.problem import MultiOutcome
 from caplan.plugin import MultiPlannerPlugin, MultiSituation
 
-__all__ = ["Cbs", "Prioritized"]
+__all__ = ["Cbs", "CbsParams", "Prioritized"]
 
 
 class Prioritized(MultiPlannerPlugin):

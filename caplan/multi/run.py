@@ -34,7 +34,7 @@ from caplan.scenario import Cell
 from caplan.verify import verify_fleet
 from caplan.world import Fleet, World
 
-__all__ = ["FleetIntervalCallback", "outcome_problem", "run_fleet"]
+__all__ = ["FleetIntervalCallback", "fleet_status", "outcome_problem", "run_fleet"]
 
 IntArray = npt.NDArray[np.int64]
 FleetIntervalCallback = Callable[[Interval], None]
