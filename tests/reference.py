@@ -400,3 +400,156 @@ def check_trajectory(
 def trajectory_length(trajectory: Iterable[Sequence[int]]) -> float:
     pts = [tuple(p) for p in trajectory]
     return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts))
+
+
+# -- many agents (SPEC section 11) -----------------------------------------------------------------
+
+
+def agents_of(scenario: dict[str, Any]) -> list[tuple[str, Cell, list[Cell]]]:
+    """Each agent's id (its list position by default), start and goals."""
+    out = []
+    for i, agent in enumerate(scenario["agents"]):
+        goal = agent["goal"]
+        goals = [tuple(g) for g in goal] if isinstance(goal[0], list | tuple) else [tuple(goal)]
+        out.append((str(agent.get("id", i)), tuple(agent["start"]), goals))
+    return out  # type: ignore[return-value]
+
+
+def standing(trajectory: Sequence[Cell], stays: bool, t: int) -> Cell | None:
+    """Where an agent is at t: its trajectory, then its last cell (stays) or gone (None)."""
+    if t < len(trajectory):
+        return trajectory[t]
+    return trajectory[-1] if stays else None
+
+
+def fleet_conflicts(
+    trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool]
+) -> list[tuple[int, int, int, str]]:
+    """Every (t, a, b, kind) with a < b: "vertex" the first t of a run of steps on one cell,
+    "edge" a swap between t and t + 1; by brute force over all pairs and times."""
+    n = len(trajectories)
+    horizon = max((len(tr) for tr in trajectories), default=0)
+    out = []
+    for a in range(n):
+        for b in range(a + 1, n):
+            together_before = False
+            for t in range(horizon):
+                pa = standing(trajectories[a], stays[a], t)
+                pb = standing(trajectories[b], stays[b], t)
+                together = pa is not None and pa == pb
+                if together and not together_before:
+                    out.append((t, a, b, "vertex"))
+                together_before = together
+                if t + 1 < horizon and pa is not None and pb is not None and pa != pb:
+                    na = standing(trajectories[a], stays[a], t + 1)
+                    nb = standing(trajectories[b], stays[b], t + 1)
+                    if na == pb and nb == pa:
+                        out.append((t, a, b, "edge"))
+    return sorted(out, key=lambda c: (c[0], c[1], c[2], c[3] == "edge"))
+
+
+def check_agent(
+    scenario: dict[str, Any], tl: Timeline, start: Cell, trajectory: Sequence[Sequence[int]]
+) -> Violation | None:
+    """SPEC section 3 for one agent's trajectory (hazards bind it until its trajectory ends)."""
+    robot = scenario.get("robot", {})
+    moves = set(offsets_of(robot.get("neighborhood", "moore"))) | {(0, 0)}
+    corner_cutting = bool(robot.get("corner_cutting", False))
+    traj = [(int(x), int(y)) for x, y in trajectory]
+    if not traj or traj[0] != start:
+        return Violation(0, tuple(traj[:1]), "start")
+    if not tl.free(traj[0][0], traj[0][1], 0):
+        return Violation(0, (traj[0],), "occupied")
+    for t in range(1, len(traj)):
+        p, q = traj[t - 1], traj[t]
+        dx, dy = q[0] - p[0], q[1] - p[1]
+        if (dx, dy) not in moves:
+            return Violation(t, (q,), "illegal_move")
+        if not tl.free(q[0], q[1], t):
+            return Violation(t, (q,), "occupied")
+        if not corner_cutting and abs(dx) == 1 and abs(dy) == 1:
+            sides = tuple(c for c in ((p[0] + dx, p[1]), (p[0], p[1] + dy)) if not tl.free(*c, t))
+            if sides:
+                return Violation(t, sides, "corner")
+    return None
+
+
+def joint_least_cost(scenario: dict[str, Any], horizon: int) -> int | None:
+    """The least sum of arrival times of all agents together, by a layered joint search over
+    (every agent's cell or gone, which agents are done), or None if no joint plan arrives by
+    ``horizon``. With ``stay`` an agent on a goal may end there (then never moves again and
+    no one else may enter the cell); with ``leave`` it ends at once and is gone."""
+    tl = Timeline(scenario)
+    robot = scenario.get("robot", {})
+    steps = [(0, 0), *offsets_of(robot.get("neighborhood", "moore"))]
+    corner_cutting = bool(robot.get("corner_cutting", False))
+    stay = scenario.get("multi", {}).get("at_goal", "leave") == "stay"
+    agents = agents_of(scenario)
+    n = len(agents)
+    state_type = tuple[tuple[Cell | None, ...], tuple[bool, ...]]
+
+    def endings(cells: tuple[Cell | None, ...], done: tuple[bool, ...]) -> list[state_type]:
+        choices: list[list[tuple[Cell | None, bool]]] = []
+        for i, c in enumerate(cells):
+            if done[i] or c not in agents[i][2]:
+                choices.append([(c, done[i])])
+            elif stay:
+                choices.append([(c, False), (c, True)])
+            else:
+                choices.append([(None, True)])
+        return [
+            (tuple(c for c, _ in combo), tuple(d for _, d in combo))
+            for combo in itertools.product(*choices)
+        ]
+
+    def clash(before: tuple[Cell | None, ...], after: tuple[Cell | None, ...]) -> bool:
+        for i in range(n):
+            for j in range(i + 1, n):
+                if after[i] is None or after[j] is None:
+                    continue
+                if after[i] == after[j]:
+                    return True
+                if before[i] == after[j] and before[j] == after[i] and before[i] != before[j]:
+                    return True
+        return False
+
+    starts = tuple(a[1] for a in agents)
+    if any(not tl.free(c[0], c[1], 0) for c in starts):
+        return None
+    layer: dict[state_type, int] = {s: 0 for s in endings(starts, (False,) * n)}
+    best: int | None = None
+    for t in range(horizon + 1):
+        for (_, done), cost in layer.items():
+            if all(done) and (best is None or cost < best):
+                best = cost
+        pending = [cost + sum(not d for d in st[1]) for st, cost in layer.items() if not all(st[1])]
+        if best is not None and all(c >= best for c in pending):
+            return best
+        if t == horizon:
+            break
+        nxt: dict[state_type, int] = {}
+        for (cells, done), cost in layer.items():
+            if all(done):
+                continue
+            step_cost = cost + sum(not d for d in done)
+            options = []
+            for i in range(n):
+                c = cells[i]
+                if done[i] or c is None:
+                    options.append([c])
+                    continue
+                options.append(
+                    [
+                        (c[0] + dx, c[1] + dy)
+                        for dx, dy in steps
+                        if move_ok(tl, c, (c[0] + dx, c[1] + dy), t, corner_cutting)
+                    ]
+                )
+            for combo in itertools.product(*options):
+                if clash(cells, combo):
+                    continue
+                for state in endings(combo, done):
+                    if nxt.get(state, 10**18) > step_cost:
+                        nxt[state] = step_cost
+        layer = nxt
+    return best

@@ -7,10 +7,11 @@ moving is planned again from where it stands, keeping what was executed. Agents 
 are reserved for the others: with ``stay`` an arrived agent on its goal for ever, and an agent
 hit by a hazard on its cell for ever; with ``leave`` an arrived agent is gone.
 
-An agent the planner finds no path for waits on its cell (and is planned again at the next
-surprise); when nothing is left to execute it ends ``no_path``. A hazard that reaches an agent
-before it arrives stops it there: ``collision``. The result is verified independently
-(``caplan.verify.verify_fleet``), from the trajectories alone.
+An agent the planner finds no path for waits on its cell and is planned again at the next
+surprise (its waits until then are checked against the truth); when nothing is left to execute
+it ends ``no_path``, its trajectory ending where it last got stuck (as a single robot's
+does). A hazard that reaches an agent before it arrives stops it there: ``collision``. The
+result is verified independently (``caplan.verify.verify_fleet``), from the trajectories alone.
 """
 
 from __future__ import annotations
@@ -174,6 +175,9 @@ class _FleetRun:
                 self.cut_message = "the deadline passed"
                 self.finish("time_limit")
                 break
+            moving = self.catch_up(moving)
+            if not moving:
+                break
             situation = self.situation(moving)
             outcome = self.propose(situation)
             assert self.space is not None
@@ -191,6 +195,22 @@ class _FleetRun:
                 break
             self.learn()
         return self.result()
+
+    def catch_up(self, moving: list[int]) -> list[int]:
+        """Agents that had no path waited where they stood: their waits up to now, checked
+        against the truth (a hazard may reach them), before they are planned again."""
+        still = []
+        for i in moving:
+            agent = self.agents[i]
+            now = len(agent.trajectory) - 1
+            for t in range(now + 1, self.t + 1):
+                agent.trajectory.append(agent.here)
+                if self.hit_at(agent.here, agent.here, t):
+                    agent.status = "collision"
+                    break
+            if agent.moving:
+                still.append(i)
+        return still
 
     def past_deadline(self) -> bool:
         return self.deadline is not None and time.monotonic() > self.deadline
@@ -220,7 +240,7 @@ class _FleetRun:
         for k in range(1, steps + 1):
             self.t += 1
             for agent in self.agents:
-                if agent.moving:
+                if agent.moving and agent.reaches:
                     self.step(agent, k)
 
     def step(self, agent: _Agent, k: int) -> None:
@@ -233,13 +253,17 @@ class _FleetRun:
             agent.status, agent.arrival = "reached", self.t
 
     def hit(self, before: Cell, here: Cell) -> bool:
+        return self.hit_at(before, here, self.t)
+
+    def hit_at(self, before: Cell, here: Cell, t: int) -> bool:
+        """The move before -> here into ``t`` meets the true world (SPEC section 3)."""
         truth = self.world.true_field
         x, y = here
-        if truth[y, x] <= self.t:
+        if truth[y, x] <= t:
             return True
         px, py = before
         if not self.world.corner_cutting and abs(x - px) == 1 and abs(y - py) == 1:
-            return bool(truth[py, x] <= self.t or truth[y, px] <= self.t)
+            return bool(truth[py, x] <= t or truth[y, px] <= t)
         return False
 
     def finish_after_plans(self) -> None:
