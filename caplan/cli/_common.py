@@ -17,12 +17,14 @@ from typing import Any, cast
 
 from caplan.errors import ScenarioError
 from caplan.io.movingai import read_movingai_map
+from caplan.multi.mapf import read_mapf_scen
 
 __all__ = [
     "HAZARD_UNITS",
     "HazardOptions",
     "add_hazard_arguments",
     "add_map_arguments",
+    "add_mapf_arguments",
     "emit_json",
     "emit_text",
     "hazard_options",
@@ -31,6 +33,7 @@ __all__ = [
     "read_map",
     "read_scenario_args",
     "read_scenario_file",
+    "with_mapf_agents",
 ]
 
 HAZARD_UNITS: dict[str, float] = {"s": 1.0, "min": 60.0, "h": 3600.0}
@@ -118,12 +121,89 @@ def read_scenario_file(
 
 def read_scenario_args(args: argparse.Namespace) -> tuple[dict[str, Any], HazardOptions]:
     """The scenario of a command with the map and hazard options (plan, predict), maps and
-    rasters inlined, and the hazard options it was read with."""
+    rasters inlined, and the hazard options it was read with; with ``--mapf-scen`` its agents
+    come from the MAPF benchmark file (``with_mapf_agents``)."""
     hazards = hazard_options(args)
-    data = read_scenario_file(
-        args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
-    )
+    mapf = getattr(args, "mapf_scen", None)
+    if getattr(args, "scenario", None) is None:
+        if mapf is None:
+            raise ScenarioError("give a scenario file, or --mapf-scen FILE", field="scenario")
+        data: dict[str, Any] = {}
+    else:
+        data = read_scenario_file(
+            args.scenario, args.map_path, ros_thresholds=args.ros_thresholds, unknown=args.unknown
+        )
+    if mapf is not None:
+        data = with_mapf_agents(data, mapf, args.agents, args.map_path, args.at_goal)
+    elif getattr(args, "agents", None) is not None or getattr(args, "at_goal", None) is not None:
+        raise ScenarioError("--agents and --at-goal go with --mapf-scen FILE", field="mapf_scen")
     return inline_hazards(data, hazards), hazards
+
+
+# --- MAPF benchmark files -------------------------------------------------------------------
+
+
+def add_mapf_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--mapf-scen",
+        metavar="FILE",
+        help="agents from a MovingAI MAPF .scen file (one agent a row); the map is the scen's "
+        "map column, next to the scen file, unless --map is given",
+    )
+    parser.add_argument(
+        "--agents", type=int, metavar="K", help="with --mapf-scen: the first K rows (default all)"
+    )
+    parser.add_argument(
+        "--at-goal",
+        choices=("stay", "leave"),
+        default=None,
+        help="with --mapf-scen: multi.at_goal (default: the scenario's, else stay, the "
+        "benchmark's rule)",
+    )
+
+
+def with_mapf_agents(
+    data: dict[str, Any],
+    scen_path: str,
+    agents: int | None,
+    map_path: str | None,
+    at_goal: str | None,
+) -> dict[str, Any]:
+    """The scenario with its agents (and, without --map, its grid) from a MAPF ``.scen``.
+
+    Without a scenario file the problem is the benchmark's own: 4-connected moves with waits
+    and agents that stay on their goals; a scenario file's ``robot`` and ``multi`` are kept.
+    """
+    given = bool(data)
+    scen = read_mapf_scen(scen_path, agents)
+    if map_path is None:
+        if not scen.map_path.is_file():
+            raise ScenarioError(
+                f"the scen's map {scen.map_name!r} is not next to it ({scen.map_path}); "
+                "give --map FILE",
+                field="mapf_scen",
+            )
+        data = {**data, "grid": {"walls": read_movingai_map(scen.map_path)}}
+    elif not given:
+        data = {"grid": read_map(map_path)}
+    height, width = _grid_shape(data)
+    if (width, height) != (scen.width, scen.height):
+        raise ScenarioError(
+            f"{scen_path} is for a {scen.width}x{scen.height} map but the grid is {width}x{height}",
+            field="mapf_scen",
+        )
+    out = {k: v for k, v in data.items() if k not in ("start", "goal")}
+    out["agents"] = [
+        {"id": str(i), "start": list(a.start), "goal": list(a.goal)}
+        for i, a in enumerate(scen.agents)
+    ]
+    multi = dict(out.get("multi") or {})
+    if at_goal is not None or "at_goal" not in multi:
+        multi["at_goal"] = at_goal or "stay"
+    out["multi"] = multi
+    if not given:
+        out["robot"] = {"neighborhood": "von_neumann"}
+    return out
 
 
 # --- hazard rasters -------------------------------------------------------------------------

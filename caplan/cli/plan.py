@@ -2,6 +2,8 @@
 
 ``--map`` takes a MovingAI ``.map`` or a ROS map YAML; ``--hazard`` adds arrival-time rasters
 (``caplan.cli._common`` reads them); ``--format`` picks the output (``caplan.io.exports``).
+``--mapf-scen FILE --agents K [--at-goal stay|leave]`` plans the first K agents of a MovingAI
+MAPF benchmark file (the scenario file is then optional).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from datetime import datetime
 from caplan.cli._common import (
     add_hazard_arguments,
     add_map_arguments,
+    add_mapf_arguments,
     emit_json,
     emit_text,
     read_scenario_args,
@@ -26,11 +29,14 @@ HELP = "plan and simulate a scenario; print the result (JSON, or --format csv|ge
 
 
 def register(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", help="scenario JSON file")
+    parser.add_argument(
+        "scenario", nargs="?", help="scenario JSON file (optional with --mapf-scen)"
+    )
     parser.add_argument(
         "--planner", metavar="NAME", help="override scenario.planner.name (see caplan plugins)"
     )
     add_map_arguments(parser)
+    add_mapf_arguments(parser)
     add_hazard_arguments(parser)
     parser.add_argument(
         "--format",

@@ -26,6 +26,13 @@ Formats:
 ``ros-path``  ``nav_msgs/Path`` as JSON with ROS 2 field names (``sec``/``nanosec``): frame
               ``map``, one PoseStamped per step, positions at cell centres, each pose facing
               along its next move (a wait keeps the heading).
+
+A result for agents (SPEC section 11): ``csv`` rows are ``agent,t,x,y[,world_x,world_y]``, one
+agent after another; ``geojson`` is a FeatureCollection of one Feature per agent (its id,
+status, arrival time, goal and hazard verdict in ``properties``; the fleet's status, sum of
+costs, makespan and conflicts in the collection's ``properties``); ``ros-path`` is one
+``nav_msgs/Path`` per agent: ``{"agents": {id: Path, ...}}`` (a fleet manager publishes each on
+its robot's topic).
 """
 
 from __future__ import annotations
@@ -118,13 +125,36 @@ def _csv(traj: Sequence[tuple[int, int]], georef: Georef | None) -> str:
     world = georef is not None and georef.georeferenced
     out = io.StringIO()
     out.write("t,x,y,world_x,world_y\n" if world else "t,x,y\n")
+    _csv_rows(out, "", traj, georef)
+    return out.getvalue()
+
+
+def _csv_rows(
+    out: io.StringIO, prefix: str, traj: Sequence[tuple[int, int]], georef: Georef | None
+) -> None:
+    world = georef is not None and georef.georeferenced
     for t, (x, y) in enumerate(traj):
         if world:
             assert georef is not None
             wx, wy = georef.world(x, y)
-            out.write(f"{t},{x},{y},{wx!r},{wy!r}\n")
+            out.write(f"{prefix}{t},{x},{y},{wx!r},{wy!r}\n")
         else:
-            out.write(f"{t},{x},{y}\n")
+            out.write(f"{prefix}{t},{x},{y}\n")
+
+
+def _csv_field(text: str) -> str:
+    """An agent id as one CSV field (quoted when it holds a comma, a quote or a line end)."""
+    if any(ch in text for ch in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def _fleet_csv(data: Mapping[str, Any], georef: Georef | None) -> str:
+    world = georef is not None and georef.georeferenced
+    out = io.StringIO()
+    out.write("agent,t,x,y,world_x,world_y\n" if world else "agent,t,x,y\n")
+    for agent in data["agents"]:
+        _csv_rows(out, _csv_field(str(agent["id"])) + ",", _trajectory(agent), georef)
     return out.getvalue()
 
 
@@ -140,6 +170,52 @@ def _geojson(
     step_seconds: float,
     start_time: datetime | None,
 ) -> str:
+    feature = _feature(data, traj, georef, step_seconds, start_time)
+    return json.dumps(feature, indent=2) + "\n"
+
+
+def _fleet_geojson(
+    data: Mapping[str, Any], georef: Georef | None, step_seconds: float, start_time: datetime | None
+) -> str:
+    features = []
+    for agent in data["agents"]:
+        feature = _feature(
+            {**agent, "planner": data.get("planner")},
+            _trajectory(agent),
+            georef,
+            step_seconds,
+            start_time,
+        )
+        feature["id"] = str(agent["id"])
+        feature["properties"] = {
+            "agent": str(agent["id"]),
+            "goal": agent.get("goal"),
+            **feature["properties"],
+        }
+        features.append(feature)
+    verified = data.get("verified") or {}
+    collection = {
+        "type": "FeatureCollection",
+        "features": features,
+        "properties": {
+            "status": data.get("status"),
+            "planner": data.get("planner"),
+            "sum_of_costs": data.get("sum_of_costs"),
+            "makespan": data.get("makespan"),
+            "collision_free": verified.get("collision_free"),
+            "agent_conflicts": verified.get("agent_conflicts"),
+        },
+    }
+    return json.dumps(collection, indent=2) + "\n"
+
+
+def _feature(
+    data: Mapping[str, Any],
+    traj: Sequence[tuple[int, int]],
+    georef: Georef | None,
+    step_seconds: float,
+    start_time: datetime | None,
+) -> dict[str, Any]:
     world = georef is not None and georef.georeferenced
     coords: list[list[float]] = []
     for x, y in traj:
@@ -170,8 +246,7 @@ def _geojson(
         assert georef is not None
         properties["frame_id"] = georef.frame_id
         properties["resolution"] = georef.resolution
-    feature = {"type": "Feature", "geometry": geometry, "properties": properties}
-    return json.dumps(feature, indent=2) + "\n"
+    return {"type": "Feature", "geometry": geometry, "properties": properties}
 
 
 def _stamp(seconds: float, start_time: datetime | None) -> dict[str, int]:
@@ -206,6 +281,25 @@ def _ros_path(
     step_seconds: float,
     start_time: datetime | None,
 ) -> str:
+    return json.dumps(_path_message(traj, georef, step_seconds, start_time), indent=2) + "\n"
+
+
+def _fleet_ros_paths(
+    data: Mapping[str, Any], georef: Georef | None, step_seconds: float, start_time: datetime | None
+) -> str:
+    paths = {
+        str(agent["id"]): _path_message(_trajectory(agent), georef, step_seconds, start_time)
+        for agent in data["agents"]
+    }
+    return json.dumps({"agents": paths}, indent=2) + "\n"
+
+
+def _path_message(
+    traj: Sequence[tuple[int, int]],
+    georef: Georef | None,
+    step_seconds: float,
+    start_time: datetime | None,
+) -> dict[str, Any]:
     if georef is None:
         raise ScenarioError(
             "the ros-path format needs the grid's frame (georef=Georef.from_grid(grid)): "
@@ -232,11 +326,10 @@ def _ros_path(
                 },
             }
         )
-    path = {
+    return {
         "header": {"stamp": _stamp(0.0, start_time), "frame_id": georef.frame_id},
         "poses": poses,
     }
-    return json.dumps(path, indent=2) + "\n"
 
 
 def export_result(
@@ -265,6 +358,12 @@ def export_result(
     data = _as_dict(result)
     if fmt == "json":
         return json.dumps(data, indent=2) + "\n"
+    if data.get("agents") is not None:
+        if fmt == "csv":
+            return _fleet_csv(data, georef)
+        if fmt == "geojson":
+            return _fleet_geojson(data, georef, step_seconds, start_time)
+        return _fleet_ros_paths(data, georef, step_seconds, start_time)
     traj = _trajectory(data)
     if fmt == "csv":
         return _csv(traj, georef)

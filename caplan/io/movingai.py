@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from caplan.errors import ScenarioError
+from caplan.multi.mapf import read_mapf_scen
 
 __all__ = ["ScenRow", "read_movingai_map", "read_movingai_scen"]
 
@@ -59,16 +60,13 @@ class ScenRow:
 
 
 def read_movingai_scen(path: str | Path) -> list[ScenRow]:
-    """Every problem row of a MovingAI ``.scen`` file."""
-    rows: list[ScenRow] = []
-    for line in Path(path).read_text(encoding="ascii").splitlines():
-        parts = line.split()
-        if len(parts) != 9:
-            continue  # the "version 1" line, blank lines
-        b, name, w, h, sx, sy, gx, gy, opt = parts
-        rows.append(
-            ScenRow(
-                int(b), name, int(w), int(h), (int(sx), int(sy)), (int(gx), int(gy)), float(opt)
-            )
-        )
-    return rows
+    """Every problem row of a MovingAI ``.scen`` file.
+
+    One reader serves the single-robot and the MAPF files alike (``caplan.multi.mapf``): it
+    checks the rows, so a malformed file is a clear error naming its line.
+    """
+    scen = read_mapf_scen(path)
+    return [
+        ScenRow(a.bucket, scen.map_name, scen.width, scen.height, a.start, a.goal, a.optimal_length)
+        for a in scen.agents
+    ]
