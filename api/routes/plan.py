@@ -7,6 +7,10 @@ The stream is newline-delimited JSON (``application/x-ndjson``), one object per 
     {"type": "error", "error": {"code", "message", "field"}}  last line instead, if planning
                                                           failed after the stream began (TIMEOUT)
 
+With agents (SPEC section 11) each interval line is one (re)planning time of the fleet: its
+``interval.plans`` maps every agent planned then to its positions from ``start_time`` (``plan``
+is empty), so a fleet manager gets every robot's new plan in one line.
+
 Bad input is found before the first line, so it is an ordinary 4xx, not a stream.
 """
 
