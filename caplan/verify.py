@@ -234,13 +234,6 @@ def verify_fleet(
     return verdict, own
 
 
-def _standing(trajectory: Sequence[Cell], stays: bool, t: int) -> Cell | None:
-    """Where an agent stands at ``t``: its trajectory, then its last cell or nowhere (gone)."""
-    if t < len(trajectory):
-        return trajectory[t]
-    return trajectory[-1] if stays and trajectory else None
-
-
 def agent_conflicts(
     trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool], ids: Sequence[str]
 ) -> list[AgentConflict]:
@@ -248,51 +241,79 @@ def agent_conflicts(
 
     Two agents on one cell at t conflict (reported once, at the first t of a run of such
     steps); so do two agents that swap cells between t and t + 1. Ordered by time, then the
-    agents' places in the list, a vertex conflict before a swap.
+    agents' places in the list, a vertex conflict before a swap. Each time step is one numpy
+    pass over every agent; only the cells found shared are looked at one by one.
     """
-    horizon = max((len(tr) for tr in trajectories), default=0)
+    pos, width = _positions(trajectories, stays)
     found: list[tuple[int, int, int, int, AgentConflict]] = []
     sharing_before: set[tuple[int, int]] = set()
-    for t in range(horizon):
-        now = [_standing(tr, s, t) for tr, s in zip(trajectories, stays, strict=True)]
-        sharing = _pairs_on_one_cell(now)
+    for t in range(pos.shape[0]):
+        sharing = _pairs_on_one_cell(pos[t])
         for a, b in sorted(sharing - sharing_before):
-            cell = now[a]
-            assert cell is not None
-            conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), cell=cell)
-            found.append((t, a, b, 0, conflict))
+            cell = _cell_of(int(pos[t, a]), width)
+            found.append((t, a, b, 0, AgentConflict(time=t, agents=(ids[a], ids[b]), cell=cell)))
         sharing_before = sharing
-        if t + 1 < horizon:
-            later = [_standing(tr, s, t + 1) for tr, s in zip(trajectories, stays, strict=True)]
-            for a, b in _swapping(now, later):
-                p, q = now[a], now[b]
-                assert p is not None and q is not None
-                conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), edge=(p, q))
+        if t + 1 < pos.shape[0]:
+            for a, b in _swapping(pos[t], pos[t + 1]):
+                edge = (_cell_of(int(pos[t, a]), width), _cell_of(int(pos[t, b]), width))
+                conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), edge=edge)
                 found.append((t, a, b, 1, conflict))
     found.sort(key=lambda f: f[:4])
     return [f[4] for f in found]
 
 
-def _pairs_on_one_cell(cells: Sequence[Cell | None]) -> set[tuple[int, int]]:
-    on: dict[Cell, list[int]] = {}
-    for i, c in enumerate(cells):
-        if c is not None:
-            on.setdefault(c, []).append(i)
-    return {(a, b) for group in on.values() for k, a in enumerate(group) for b in group[k + 1 :]}
-
-
-def _swapping(now: Sequence[Cell | None], later: Sequence[Cell | None]) -> list[tuple[int, int]]:
-    """Pairs a < b with a going p -> q and b going q -> p between two times (p != q)."""
-    at: dict[Cell, list[int]] = {}
-    for i, c in enumerate(now):
-        if c is not None:
-            at.setdefault(c, []).append(i)
-    out: list[tuple[int, int]] = []
-    for a, (p, q) in enumerate(zip(now, later, strict=True)):
-        if p is None or q is None or p == q:
+def _positions(
+    trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool]
+) -> tuple[IntArray, int]:
+    """Where each agent stands at each time, (time, agent), as the cell number y * width + x:
+    its trajectory, then its last cell (``stays``) or -1 (gone)."""
+    horizon = max((len(tr) for tr in trajectories), default=0)
+    width = 1 + max((c[0] for tr in trajectories for c in tr), default=0)
+    pos = np.full((horizon, len(trajectories)), -1, dtype=np.int64)
+    for i, (tr, stay) in enumerate(zip(trajectories, stays, strict=True)):
+        if not tr:
             continue
-        out.extend((a, b) for b in at.get(q, ()) if b > a and later[b] == p)
+        cells = np.asarray(tr, dtype=np.int64).reshape(-1, 2)
+        numbers = cells[:, 1] * width + cells[:, 0]
+        pos[: len(numbers), i] = numbers
+        if stay:
+            pos[len(numbers) :, i] = numbers[-1]
+    return pos, width
+
+
+def _cell_of(number: int, width: int) -> Cell:
+    return (number % width, number // width)
+
+
+def _pairs_on_one_cell(row: IntArray) -> set[tuple[int, int]]:
+    """Pairs a < b of agents on one cell (gone agents, -1, share nothing)."""
+    present = np.flatnonzero(row >= 0)
+    cells = row[present]
+    unique, counts = np.unique(cells, return_counts=True)
+    shared = unique[counts > 1]
+    out: set[tuple[int, int]] = set()
+    for cell in shared:
+        group = present[cells == cell].tolist()
+        out.update((a, b) for k, a in enumerate(group) for b in group[k + 1 :])
     return out
+
+
+def _swapping(now: IntArray, later: IntArray) -> list[tuple[int, int]]:
+    """Pairs a < b with a going p -> q and b going q -> p between two times (p != q)."""
+    movers = np.flatnonzero((now >= 0) & (later >= 0) & (now != later))
+    if len(movers) < 2:
+        return []
+    scale = int(max(now.max(), later.max())) + 1
+    forward = now[movers] * scale + later[movers]
+    backward = later[movers] * scale + now[movers]
+    common = np.intersect1d(forward, backward)
+    out: list[tuple[int, int]] = []
+    for key in common.tolist():
+        goers = movers[forward == key].tolist()
+        comers = movers[backward == key].tolist()
+        out.extend((a, b) for a in goers for b in comers if a < b)
+        out.extend((b, a) for a in goers for b in comers if b < a)
+    return sorted(set(out))
 
 
 def verify(trajectory: Sequence[Cell], true_field: IntArray, corner_cutting: bool) -> Verified:

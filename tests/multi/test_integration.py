@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 import caplan
 from caplan.errors import ScenarioError
+from caplan.verify import agent_conflicts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import reference as ref
@@ -200,3 +201,46 @@ def test_the_first_agent_of_prioritized_arrives_earliest(scenario: dict[str, Any
     times = [ref.earliest_arrival(tl, start, g, moves, cc, 30) for g in goals]
     known = [t for t in times if t is not None]
     assert result["agents"][0]["arrival_time"] == (min(known) if known else None)
+
+
+@st.composite
+def wanderers(draw: st.DrawFn) -> tuple[list[list[tuple[int, int]]], list[bool]]:
+    """Random walks (waits included) of a few agents on a tiny grid: conflicts galore."""
+    side = draw(st.integers(1, 4))
+    n = draw(st.integers(1, 5))
+    walks, stays = [], []
+    for _ in range(n):
+        x, y = draw(st.integers(0, side - 1)), draw(st.integers(0, side - 1))
+        walk = [(x, y)]
+        for _ in range(draw(st.integers(0, 8))):
+            dx, dy = draw(st.sampled_from([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1)]))
+            x, y = min(max(x + dx, 0), side - 1), min(max(y + dy, 0), side - 1)
+            walk.append((x, y))
+        walks.append(walk)
+        stays.append(draw(st.booleans()))
+    return walks, stays
+
+
+@settings(max_examples=500, deadline=None)
+@given(wanderers())
+def test_the_verdicts_conflicts_are_the_references(
+    case: tuple[list[list[tuple[int, int]]], list[bool]],
+) -> None:
+    walks, stays = case
+    ids = [f"a{i}" for i in range(len(walks))]
+    found = agent_conflicts(walks, stays, ids)
+    index = {name: i for i, name in enumerate(ids)}
+    got = [
+        (c.time, index[c.agents[0]], index[c.agents[1]], "vertex" if c.cell else "edge")
+        for c in found
+    ]
+    assert got == ref.fleet_conflicts(walks, stays)
+    for c in found:
+        a, b = index[c.agents[0]], index[c.agents[1]]
+        if c.cell is not None:
+            assert ref.standing(walks[a], stays[a], c.time) == c.cell
+            assert ref.standing(walks[b], stays[b], c.time) == c.cell
+        else:
+            assert c.edge is not None
+            assert ref.standing(walks[a], stays[a], c.time) == c.edge[0]
+            assert ref.standing(walks[a], stays[a], c.time + 1) == c.edge[1]
