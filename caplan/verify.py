@@ -19,18 +19,20 @@ import numpy.typing as npt
 
 from caplan.ensemble import MemberFields
 from caplan.field import NEVER
-from caplan.result import Collision, Verified
+from caplan.result import AgentConflict, Collision, Verified
 from caplan.scenario import Cell
 
 __all__ = [
     "CheckedPairs",
     "Fields",
+    "agent_conflicts",
     "checked_pairs",
     "first_collision",
     "illegal_move",
     "interval_margins",
     "min_margin",
     "verify",
+    "verify_fleet",
     "verify_members",
 ]
 
@@ -157,6 +159,15 @@ def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
     return None
 
 
+def _member_verdict(
+    trajectory: Sequence[Cell], fields: IntArray | MemberFields, corner_cutting: bool
+) -> tuple[list[Collision | None], int | None]:
+    """Each member's first collision and the least margin, of one trajectory."""
+    pairs = checked_pairs(trajectory, corner_cutting)
+    times_at = _times_at(pairs, fields)
+    return _collisions(times_at, pairs), _least_margin(times_at, pairs)
+
+
 def verify_members(
     trajectory: Sequence[Cell], member_fields: Fields, corner_cutting: bool
 ) -> Verified:
@@ -164,20 +175,145 @@ def verify_members(
 
     ``first_collision`` is the earliest over members (the lowest member on a tie).
     """
-    fields = _stacked(member_fields)
-    pairs = checked_pairs(trajectory, corner_cutting)
-    times_at = _times_at(pairs, fields)
-    hits = _collisions(times_at, pairs)
+    hits, least = _member_verdict(trajectory, _stacked(member_fields), corner_cutting)
+    return _verdict(hits, least)
+
+
+def _verdict(hits: list[Collision | None], least: int | None) -> Verified:
     found = [h for h in hits if h is not None]
     first = min(found, key=lambda h: (h.time, h.member)) if found else None
     safe = len(hits) - len(found)
     return Verified(
         collision_free=not found,
         first_collision=first,
-        min_margin=_least_margin(times_at, pairs),
+        min_margin=least,
         members_safe=safe,
         survival=safe / len(hits),
     )
+
+
+def verify_fleet(
+    trajectories: Sequence[Sequence[Cell]],
+    stays: Sequence[bool],
+    ids: Sequence[str],
+    member_fields: Fields,
+    corner_cutting: bool,
+) -> tuple[Verified, list[Verified]]:
+    """The verdict on a fleet (SPEC section 11) and each agent's own hazard verdict.
+
+    Each agent's trajectory ends at its arrival (hazards bind it until then) or where its run
+    ended. ``stays[i]``: after its last cell agent i stays there for ever (``stay``, or it
+    never arrived); else it is gone (``leave``). The fleet is collision free when no two agents
+    conflict and no agent meets a hazard in any member; ``members_safe`` counts the members in
+    which every agent survives, ``first_collision`` is the earliest over agents and members.
+    """
+    fields = _stacked(member_fields)
+    per_agent = [_member_verdict(tr, fields, corner_cutting) for tr in trajectories]
+    own = [_verdict(hits, least) for hits, least in per_agent]
+    conflicts = agent_conflicts(trajectories, stays, ids)
+    members = len(per_agent[0][0]) if per_agent else 1
+    safe = sum(all(hits[m] is None for hits, _ in per_agent) for m in range(members))
+    found = [
+        (h.time, h.member or 0, i, h)
+        for i, v in enumerate(own)
+        if (h := v.first_collision) is not None
+    ]
+    first = None
+    if found:
+        _, _, i, hit = min(found, key=lambda f: f[:3])
+        first = hit.model_copy(update={"agent": ids[i]})
+    margins = [v.min_margin for v in own if v.min_margin is not None]
+    verdict = Verified(
+        collision_free=not found and not conflicts,
+        first_collision=first,
+        min_margin=min(margins) if margins else None,
+        members_safe=safe,
+        survival=safe / members,
+        agent_conflicts=conflicts,
+    )
+    return verdict, own
+
+
+def agent_conflicts(
+    trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool], ids: Sequence[str]
+) -> list[AgentConflict]:
+    """Every vertex and swap conflict between agents, from their trajectories alone.
+
+    Two agents on one cell at t conflict (reported once, at the first t of a run of such
+    steps); so do two agents that swap cells between t and t + 1. Ordered by time, then the
+    agents' places in the list, a vertex conflict before a swap. Each time step is one numpy
+    pass over every agent; only the cells found shared are looked at one by one.
+    """
+    pos, width = _positions(trajectories, stays)
+    found: list[tuple[int, int, int, int, AgentConflict]] = []
+    sharing_before: set[tuple[int, int]] = set()
+    for t in range(pos.shape[0]):
+        sharing = _pairs_on_one_cell(pos[t])
+        for a, b in sorted(sharing - sharing_before):
+            cell = _cell_of(int(pos[t, a]), width)
+            found.append((t, a, b, 0, AgentConflict(time=t, agents=(ids[a], ids[b]), cell=cell)))
+        sharing_before = sharing
+        if t + 1 < pos.shape[0]:
+            for a, b in _swapping(pos[t], pos[t + 1]):
+                edge = (_cell_of(int(pos[t, a]), width), _cell_of(int(pos[t, b]), width))
+                conflict = AgentConflict(time=t, agents=(ids[a], ids[b]), edge=edge)
+                found.append((t, a, b, 1, conflict))
+    found.sort(key=lambda f: f[:4])
+    return [f[4] for f in found]
+
+
+def _positions(
+    trajectories: Sequence[Sequence[Cell]], stays: Sequence[bool]
+) -> tuple[IntArray, int]:
+    """Where each agent stands at each time, (time, agent), as the cell number y * width + x:
+    its trajectory, then its last cell (``stays``) or -1 (gone)."""
+    horizon = max((len(tr) for tr in trajectories), default=0)
+    width = 1 + max((c[0] for tr in trajectories for c in tr), default=0)
+    pos = np.full((horizon, len(trajectories)), -1, dtype=np.int64)
+    for i, (tr, stay) in enumerate(zip(trajectories, stays, strict=True)):
+        if not tr:
+            continue
+        cells = np.asarray(tr, dtype=np.int64).reshape(-1, 2)
+        numbers = cells[:, 1] * width + cells[:, 0]
+        pos[: len(numbers), i] = numbers
+        if stay:
+            pos[len(numbers) :, i] = numbers[-1]
+    return pos, width
+
+
+def _cell_of(number: int, width: int) -> Cell:
+    return (number % width, number // width)
+
+
+def _pairs_on_one_cell(row: IntArray) -> set[tuple[int, int]]:
+    """Pairs a < b of agents on one cell (gone agents, -1, share nothing)."""
+    present = np.flatnonzero(row >= 0)
+    cells = row[present]
+    unique, counts = np.unique(cells, return_counts=True)
+    shared = unique[counts > 1]
+    out: set[tuple[int, int]] = set()
+    for cell in shared:
+        group = present[cells == cell].tolist()
+        out.update((a, b) for k, a in enumerate(group) for b in group[k + 1 :])
+    return out
+
+
+def _swapping(now: IntArray, later: IntArray) -> list[tuple[int, int]]:
+    """Pairs a < b with a going p -> q and b going q -> p between two times (p != q)."""
+    movers = np.flatnonzero((now >= 0) & (later >= 0) & (now != later))
+    if len(movers) < 2:
+        return []
+    scale = int(max(now.max(), later.max())) + 1
+    forward = now[movers] * scale + later[movers]
+    backward = later[movers] * scale + now[movers]
+    common = np.intersect1d(forward, backward)
+    out: list[tuple[int, int]] = []
+    for key in common.tolist():
+        goers = movers[forward == key].tolist()
+        comers = movers[backward == key].tolist()
+        out.extend((a, b) for a in goers for b in comers if a < b)
+        out.extend((b, a) for a in goers for b in comers if b < a)
+    return sorted(set(out))
 
 
 def verify(trajectory: Sequence[Cell], true_field: IntArray, corner_cutting: bool) -> Verified:
