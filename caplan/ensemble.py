@@ -273,36 +273,28 @@ def _bounds(num: IntArray, den: IntArray, apr: IntArray) -> tuple[IntArray, IntA
 
 
 @njit
-def _fill_members(
+def _sort_candidates(
     c: int,
-    base: IntArray,
     dist: IntArray,
-    num: IntArray,
-    den: IntArray,
-    apr: IntArray,
-    inv: FloatArray,
-    hz: IntArray,
-    lo_n: IntArray,
-    lo_d: IntArray,
-    lo_a: IntArray,
-    lo_inv: FloatArray,
+    bounds: tuple[IntArray, IntArray, IntArray, FloatArray],
+    offset: IntArray,
+    least: IntArray,
     cand: IntArray,
     cand_lo: IntArray,
-    v: IntArray,
-) -> None:
-    """v[i] = T_i(c) for every member i.
-
-    Varying obstacles are visited in order of the least time any member could have from them;
-    one whose least time is past every member's value so far changes nothing, and nor does
-    any after it. Most cells then look at the nearest obstacle or two, whatever their number.
-    """
-    members = v.shape[0]
+) -> int:
+    """The varying obstacles reaching c, in ``cand`` by the least time any member has from
+    them (``cand_lo``, ascending; from the table where there is one, else a bound below it);
+    returns how many there are."""
+    lo_n, lo_d, lo_a, lo_inv = bounds
     n = 0
     for j in range(dist.shape[0]):
         d = dist[j, c]
         if d >= _NEVER_INT:
             continue
-        lo = lo_a[j] + _ceil_div(d * lo_d[j], lo_n[j], lo_inv[j])
+        if offset[j] >= 0:
+            lo = least[offset[j] + d]
+        else:
+            lo = lo_a[j] + _ceil_div(d * lo_d[j], lo_n[j], lo_inv[j])
         k = n
         n += 1
         while k > 0 and cand_lo[k - 1] > lo:
@@ -311,42 +303,162 @@ def _fill_members(
             k -= 1
         cand_lo[k] = lo
         cand[k] = j
-    top = base[c]
-    for i in range(members):
-        value = base[c]
-        for h in range(hz.shape[0]):
-            value = min(value, hz[h, i, c])
-        v[i] = value
-        top = max(top, value) if i else value
-    for k in range(n):
-        if cand_lo[k] >= top:
-            break
-        j = cand[k]
-        d = dist[j, c]
-        top = 0
-        for i in range(members):
-            if cand_lo[k] < v[i]:
-                t = apr[i, j] + _ceil_div(d * den[i, j], num[i, j], inv[i, j])
-                if t < v[i]:
-                    v[i] = t
-            top = max(top, v[i])
+    return n
 
 
 @njit
-def _keep(buf: IntArray, keep: int, filled: int, v: int, low: bool) -> int:
-    """Insert v into buf (ascending when low, else descending), keeping ``keep`` values."""
-    if filled < keep:
-        k = filled
-        filled += 1
-    elif (low and v < buf[keep - 1]) or (not low and v > buf[keep - 1]):
-        k = keep - 1
-    else:
-        return filled
-    while k > 0 and ((low and buf[k - 1] > v) or (not low and buf[k - 1] < v)):
-        buf[k] = buf[k - 1]
-        k -= 1
-    buf[k] = v
-    return filled
+def _reach(dist: IntArray) -> IntArray:
+    """Per obstacle its largest finite hop count (-1: it reaches nothing)."""
+    out = np.full(dist.shape[0], -1, dtype=np.int64)
+    for j in range(dist.shape[0]):
+        for c in range(dist.shape[1]):
+            d = dist[j, c]
+            if d < _NEVER_INT and d > out[j]:
+                out[j] = d
+    return out
+
+
+@njit
+def _tables(
+    dist: IntArray,
+    num: IntArray,
+    den: IntArray,
+    apr: IntArray,
+    inv: FloatArray,
+    rank: int,
+    at: int,
+    budget: int,
+) -> tuple[IntArray, IntArray, IntArray, IntArray]:
+    """Per varying obstacle j and hop count d, at row ``offset[j] + d``: every member's time
+    from j (``times``, K a row), the least of them (``least``) and the answer if j were all
+    there is (``alone``).
+
+    A member's time from j depends on the cell only through d, so a table takes K values per
+    distinct d rather than per cell. Obstacles whose hop counts would take the tables past
+    ``budget`` rows get none (``offset`` -1; long mazes) and are computed cell by cell.
+    """
+    members, count = num.shape
+    reach = _reach(dist)
+    offset = np.full(count, -1, dtype=np.int64)
+    total = 0
+    for j in range(count):
+        if reach[j] >= 0 and total + reach[j] + 1 <= budget:
+            offset[j] = total
+            total += reach[j] + 1
+    times = np.empty(total * members, dtype=np.int64)
+    least = np.empty(total, dtype=np.int64)
+    alone = np.empty(total, dtype=np.int64)
+    scratch = np.empty(members, dtype=np.int64)
+    for j in range(count):
+        if offset[j] < 0:
+            continue
+        for d in range(reach[j] + 1):
+            row = offset[j] + d
+            vals = times[row * members : (row + 1) * members]
+            for i in range(members):
+                vals[i] = apr[i, j] + _ceil_div(d * den[i, j], num[i, j], inv[i, j])
+            least[row] = vals.min()
+            if rank == 0:
+                alone[row] = np.count_nonzero(vals <= at)
+            else:
+                alone[row] = _select(vals, scratch, rank)
+    return offset, times, least, alone
+
+
+@njit
+def _select_prefix(scratch: IntArray, n: int, rank: int) -> int:
+    """The rank-th smallest (1-based) of ``scratch[:n]``, by quickselect (reorders it)."""
+    lo, hi, k = 0, n - 1, rank - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        # The median of three as the pivot: sorted or constant runs stay linear.
+        a, b, c = scratch[lo], scratch[mid], scratch[hi]
+        pivot = max(min(a, b), min(max(a, b), c))
+        i, j = lo, hi
+        while i <= j:
+            while scratch[i] < pivot:
+                i += 1
+            while scratch[j] > pivot:
+                j -= 1
+            if i <= j:
+                scratch[i], scratch[j] = scratch[j], scratch[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return int(scratch[k])
+    return int(scratch[k])
+
+
+@njit
+def _select(values: IntArray, scratch: IntArray, rank: int) -> int:
+    """The rank-th smallest (1-based) of ``values`` (``scratch``: room for a copy)."""
+    n = values.shape[0]
+    for i in range(n):
+        scratch[i] = values[i]
+    return _select_prefix(scratch, n, rank)
+
+
+@njit
+def _bar(values: IntArray, rank: int, at: int, scratch: IntArray) -> int:
+    """A time from which on no member's value changes the answer: the rank-th smallest of
+    ``values`` (values lowered but kept at or above it leave it where it is), or with rank 0
+    (how many are <= at) at + 1."""
+    if rank == 0:
+        return at + 1
+    return _select(values, scratch, rank)
+
+
+@njit
+def _rebar(values: IntArray, rank: int, at: int, bar: int, scratch: IntArray) -> int:
+    """``_bar`` again after some values went below the old ``bar``: the new rank-th smallest
+    is among those below it, or it is still ``bar`` if fewer than rank are."""
+    if rank == 0:
+        return at + 1
+    n = 0
+    for i in range(values.shape[0]):
+        scratch[n] = values[i]
+        n += values[i] < bar  # branch-free: the comparison is data, not a jump
+    if n < rank:
+        return bar
+    return _select_prefix(scratch, n, rank)
+
+
+@njit
+def _lower(
+    v: IntArray,
+    c: int,
+    j: int,
+    dist: IntArray,
+    num: IntArray,
+    den: IntArray,
+    apr: IntArray,
+    inv: FloatArray,
+    offset: IntArray,
+    times: IntArray,
+    bar: int,
+) -> bool:
+    """v[i] = min(v[i], member i's time at c from obstacle j); whether any went below bar."""
+    members = v.shape[0]
+    d = dist[j, c]
+    lowered = False
+    if offset[j] >= 0:
+        row = (offset[j] + d) * members
+        for i in range(members):
+            t = times[row + i]
+            if t < v[i]:
+                v[i] = t
+                lowered = lowered or t < bar
+        return lowered
+    for i in range(members):
+        t = apr[i, j] + _ceil_div(d * den[i, j], num[i, j], inv[i, j])
+        if t < v[i]:
+            v[i] = t
+            lowered = lowered or t < bar
+    return lowered
 
 
 @njit
@@ -361,32 +473,70 @@ def _scan_members(
     at: int,
     out: IntArray,
 ) -> None:
-    """out[c] = the rank-th smallest member value at c, or (rank 0) how many are <= at."""
+    """out[c] = the rank-th smallest member value at c, or (rank 0) how many are <= at.
+
+    Per cell: the shared field and per-member hazards give each member's value so far; then
+    the varying obstacles in order of the least time any member has from them, until that
+    least time reaches the bar (``_bar``) past which nothing changes the answer. With no
+    per-member hazards the bar after the nearest obstacle is read from the tables
+    (``_tables``), and where no other obstacle comes under it that is the answer: most cells
+    never look at the members one by one.
+    """
     members = num.shape[0]
     lo_n, lo_d, lo_a = _bounds(num, den, apr)
     inv = 1.0 / num.astype(np.float64)
-    lo_inv = 1.0 / lo_n.astype(np.float64)
-    low = rank <= members - rank + 1
-    keep = max(1, rank if low else members - rank + 1)
-    buf = np.empty(keep, dtype=np.int64)
+    bounds = (lo_n, lo_d, lo_a, 1.0 / lo_n.astype(np.float64))
+    budget = (base.shape[0] + 2**16) // members + 1  # the times table: about one field
+    offset, times, least, alone = _tables(dist, num, den, apr, inv, rank, at, budget)
+    scratch = np.empty(members, dtype=np.int64)
     cand = np.empty(dist.shape[0], dtype=np.int64)
     cand_lo = np.empty(dist.shape[0], dtype=np.int64)
     v = np.empty(members, dtype=np.int64)
+    shared_only = hz.shape[0] == 0
     for c in range(base.shape[0]):
-        _fill_members(
-            c, base, dist, num, den, apr, inv, hz, lo_n, lo_d, lo_a, lo_inv, cand, cand_lo, v
-        )
+        n = _sort_candidates(c, dist, bounds, offset, least, cand, cand_lo)
+        # Every member has the same value when only the shared field is in it.
+        bar = at + 1 if rank == 0 else base[c]
+        quick = shared_only and n > 0 and offset[cand[0]] >= 0
+        if quick:
+            first = alone[offset[cand[0]] + dist[cand[0], c]]
+            if rank == 0 and base[c] <= at:  # every member is occupied by the shared field
+                out[c] = members
+                continue
+            if rank > 0:
+                # The rank-th smallest of min(b, x_i) is min(b, the rank-th smallest of x_i).
+                bar = min(bar, first)
+            if n == 1 or cand_lo[1] >= bar:
+                out[c] = first if rank == 0 else bar
+                continue
+        for i in range(members):
+            value = base[c]
+            for h in range(hz.shape[0]):
+                value = min(value, hz[h, i, c])
+            v[i] = value
+        k = 0
+        if quick:
+            _lower(v, c, cand[0], dist, num, den, apr, inv, offset, times, bar)
+            k = 1
+        elif not shared_only:
+            bar = _bar(v, rank, at, scratch)
+        stale = False  # v went below bar since it was last selected
+        while k < n:
+            if cand_lo[k] >= bar:
+                if not stale:
+                    break  # every later obstacle's least time is at least as late
+                bar, stale = _rebar(v, rank, at, bar, scratch), False
+                continue
+            stale = _lower(v, c, cand[k], dist, num, den, apr, inv, offset, times, bar) or stale
+            k += 1
         if rank == 0:
             count = 0
             for i in range(members):
                 if v[i] <= at:
                     count += 1
             out[c] = count
-            continue
-        filled = 0
-        for i in range(members):
-            filled = _keep(buf, keep, filled, v[i], low)
-        out[c] = buf[keep - 1]
+        else:
+            out[c] = _rebar(v, rank, at, bar, scratch) if stale else bar
 
 
 # Above these, d * den could leave int64: such an obstacle's members are built one by one.
@@ -399,9 +549,9 @@ def _varying(
     """The obstacle as a VaryingObstacle, or (huge numbers) as a (K, cells) stack of fields."""
     hops = obstacle_occupancy(dataclasses.replace(model, rate=Fraction(1), appears_at=0), walls)
     hops = hops.reshape(-1)
-    finite = hops[hops < NEVER]
+    reach = int(np.max(hops, initial=-1, where=hops < NEVER))  # no copy of the finite ones
     big = max((max(m.rate.numerator, m.rate.denominator) for m in models), default=1)
-    if big < _EXACT_LIMIT and (finite.size == 0 or int(finite.max()) < _EXACT_LIMIT):
+    if big < _EXACT_LIMIT and reach < _EXACT_LIMIT:
         return VaryingObstacle(
             distance=hops,
             num=np.array([m.rate.numerator for m in models], dtype=np.int64),

@@ -19,6 +19,8 @@ from test_field import decimal_rates, hazards
 
 import caplan
 from caplan.ensemble import (
+    MemberFields,
+    VaryingObstacle,
     confidence_rank,
     member_scenario,
     order_statistic,
@@ -152,6 +154,47 @@ def test_order_statistic_equals_a_sort(k: int, cells: int, seed: int, data: st.D
     fields = np.where(pick == 0, small, np.where(pick == 1, huge, NEVER)).astype(np.int64)
     rank = data.draw(st.integers(1, k))
     assert np.array_equal(order_statistic(fields, rank), sorted_rank(fields, rank))
+
+
+@st.composite
+def member_fields_cases(draw: st.DrawFn) -> MemberFields:
+    """MemberFields built by hand: many members and varying obstacles, hop counts small (read
+    from the per-distance tables), huge (past the tables' budget: read member by member) or
+    NEVER, a shared field and sometimes per-member hazards."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    k = draw(st.integers(1, 60))
+    cells = draw(st.integers(1, 30))
+    count = draw(st.integers(0, 6))
+    far = draw(st.booleans())
+    obstacles = []
+    for _ in range(count):
+        kind = rng.integers(0, 4 if far else 3, size=cells)
+        small = rng.integers(0, 25, size=cells)
+        huge = rng.integers(10**5, 2**31 - 1, size=cells)
+        distance = np.where(kind < 2, small, np.where(kind == 2, NEVER, huge)).astype(np.int64)
+        num = rng.integers(1, 12, size=k).astype(np.int64)
+        den = rng.integers(1, 12, size=k).astype(np.int64)
+        appears = rng.integers(0, 15, size=k).astype(np.int64)
+        obstacles.append(VaryingObstacle(distance, num, den, appears))
+    base = np.where(
+        rng.integers(0, 3, size=cells) == 0, rng.integers(0, 40, size=cells), NEVER
+    ).astype(np.int64)
+    hazards = ()
+    if draw(st.booleans()):
+        hazards = (rng.integers(0, 60, size=(k, cells)).astype(np.int64),)
+    return MemberFields((1, cells), k, base, tuple(obstacles), hazards)
+
+
+@cases(500)
+@given(member_fields_cases(), st.data())
+def test_compiled_scan_equals_a_sort(fields: MemberFields, data: st.DataObject) -> None:
+    stack = fields.stack()
+    rank = data.draw(st.integers(1, fields.members))
+    assert np.array_equal(fields.order_statistic(rank), sorted_rank(stack, rank))
+    at = data.draw(st.integers(0, 60))
+    want = np.count_nonzero(stack <= at, axis=0) / fields.members
+    assert np.array_equal(fields.probability_at(at), want)
 
 
 def test_confidence_rank() -> None:
