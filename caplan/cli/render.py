@@ -1,4 +1,8 @@
-"""``caplan render SCENARIO.json -o out.png | out.gif [--at T] [--compare A,B] [--planner P]``."""
+"""``caplan render SCENARIO.json -o out.png | out.gif [--at T] [--compare A,B] [--planner P]``.
+
+The map and hazard options are those of ``caplan plan`` (``--map``, ``--hazard`` with its unit,
+step and offset, ``--ensemble``), so whatever ``caplan plan`` runs can be drawn.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,7 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from caplan.cli._common import read_scenario_file
+from caplan.cli._common import add_hazard_arguments, add_map_arguments, read_scenario_args
 from caplan.errors import ScenarioError
 
 __all__ = ["FORMATS", "HELP", "NAME", "ProgressBar", "register", "run"]
@@ -39,7 +43,8 @@ def register(parser: argparse.ArgumentParser) -> None:
         "--at",
         type=int,
         metavar="T",
-        help="PNG only: the state at time step T (occupied cells, robot, trajectory so far)",
+        help="PNG only: the state at time step T (occupied cells, robot, trajectory so far; "
+        "an ensemble shades P(occupied at T) over its members)",
     )
     parser.add_argument(
         "--frames",
@@ -53,7 +58,8 @@ def register(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="image width in pixels (default 800 for PNG, 640 for GIF)",
     )
-    parser.add_argument("--map", dest="map_path", help="a MovingAI .map file to use as the grid")
+    add_map_arguments(parser)
+    add_hazard_arguments(parser)
     parser.add_argument("--timeout", type=float, default=None, help="planning deadline, seconds")
 
 
@@ -105,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         raise ScenarioError(f"--frames must be 2..1000, got {args.frames}", field="frames")
     require_viz()  # before planning, so a missing extra costs the user no wait
     compare = parse_planners(args.compare) if args.compare else None
-    scenario = read_scenario_file(args.scenario, args.map_path)
+    scenario, _ = read_scenario_args(args)
     name = scenario.get("name") if isinstance(scenario.get("name"), str) else None
     bar = ProgressBar(sys.stderr)
     try:

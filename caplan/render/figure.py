@@ -9,6 +9,7 @@ enough for the service and leaves no global state behind.
 from __future__ import annotations
 
 import io
+import textwrap
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.collections import LineCollection
-from matplotlib.colors import ListedColormap, Normalize
+from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -29,18 +30,36 @@ from caplan.field import NEVER
 from caplan.render.outline import mask_outline
 from caplan.render.scene import ObstacleInfo, Route, Scene, active_interval
 from caplan.render.style import (
+    FREE,
     GOAL,
     INK,
     LATER,
+    MARGIN_BINS,
     WALL,
     field_levels,
     field_palette,
     field_rgb,
+    hex_rgb,
+    margin_bin,
+    margin_palette,
+    probability_band,
+    probability_levels,
+    probability_palette,
+    probability_rgb,
     route_colour,
 )
 from caplan.result import Result
 
-__all__ = ["CellGeometry", "RenderedImage", "draw_figure", "summary", "time_ticks"]
+__all__ = [
+    "CellGeometry",
+    "RenderedImage",
+    "draw_figure",
+    "margin_label",
+    "probability_ticks",
+    "summary",
+    "survival_label",
+    "time_ticks",
+]
 
 _DPI = 100
 
@@ -97,6 +116,58 @@ def _safety(res: Result) -> str:
     return out
 
 
+def margin_label(res: Result) -> str:
+    """The legend's words for a trajectory drawn in its margin's colours."""
+    least = res.verified.min_margin
+    said = "never met a hazard" if least is None else f"min margin {least}"
+    return f"executed trajectory, coloured by its margin ({said})"
+
+
+def survival_label(res: Result, members: int) -> str:
+    """``survival``: in how many of the K member worlds the trajectory stays free."""
+    v = res.verified
+    safe = v.members_safe if v.members_safe is not None else 0
+    share = v.survival if v.survival is not None else safe / members
+    return f"survival {safe}/{members} members ({share:.0%})"
+
+
+def probability_ticks(members: int) -> tuple[list[float], list[str]]:
+    """Where the probability colour bar is labelled (band middles) and with what."""
+    levels = probability_levels(members)
+    every = max(1, -(-(levels + 1) // 11))
+    picks = sorted({*range(0, levels + 1, every), levels})
+    return [k + 0.5 for k in picks], [f"{k / levels:.2g}" for k in picks]
+
+
+def _rgb01(colours: list[tuple[int, int, int]]) -> npt.NDArray[np.float64]:
+    return np.array(colours, dtype=np.float64) / 255.0
+
+
+def _probability_bar(fig: Figure, ax: Axes, scene: Scene, at: int) -> None:
+    levels = probability_levels(scene.ensemble)
+    colours = _rgb01([hex_rgb(FREE), *probability_palette(levels)])
+    edges = np.arange(levels + 2, dtype=np.float64)
+    mappable = ScalarMappable(norm=BoundaryNorm(edges, levels + 1), cmap=ListedColormap(colours))
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.7, pad=0.02, aspect=28, fraction=0.04)
+    bar.set_label(f"P(occupied at t={at}) over {scene.ensemble} members", fontsize=9)
+    ticks, labels = probability_ticks(scene.ensemble)
+    bar.set_ticks(ticks, labels=labels)
+    bar.ax.tick_params(labelsize=8)
+    bar.outline.set_edgecolor(INK)
+
+
+def _margin_bar(fig: Figure, ax: Axes) -> None:
+    bins = len(MARGIN_BINS)
+    edges = np.arange(bins + 1, dtype=np.float64)
+    mappable = ScalarMappable(
+        norm=BoundaryNorm(edges, bins), cmap=ListedColormap(_rgb01(margin_palette()))
+    )
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.7, pad=0.01, aspect=28, fraction=0.04)
+    bar.set_label("trajectory's margin T - t - 1 (steps)", fontsize=9)
+    bar.set_ticks([k + 0.5 for k in range(bins)], labels=[label for _, label in MARGIN_BINS])
+    bar.ax.tick_params(labelsize=8)
+
+
 def _figure_size(scene: Scene, legend_rows: int, width_px: int) -> tuple[float, float]:
     width_in = width_px / _DPI
     grid_w = width_in - 1.75  # colour bar and axis labels
@@ -124,10 +195,20 @@ def draw_figure(
     compare = len(scene.routes) > 1
 
     handles: list[object] = []
+    by_margin = scene.margin_colours
     for i, route in enumerate(scene.routes):
         label = f"{route.planner}: {summary(route)}" if compare else "executed trajectory"
+        colour = route_colour(route.planner, i)
+        if by_margin:
+            label = margin_label(route.result)
+            # the colour of its closest call
+            least = margin_palette()[margin_bin(route.result.verified.min_margin)]
+            colour = "#" + "".join(f"{v:02x}" for v in least)
         width = 2.4 + 2.6 * (len(scene.routes) - 1 - i)
-        handles.append(Line2D([], [], color=route_colour(route.planner, i), lw=width, label=label))
+        handles.append(Line2D([], [], color=colour, lw=width, label=label))
+    if scene.ensemble > 1 and not compare:
+        label = survival_label(scene.routes[0].result, scene.ensemble)
+        handles.append(Line2D([], [], ls="", marker="", label=label))
     if not compare:
         colour = route_colour(scene.routes[0].planner)
         handles.append(
@@ -219,7 +300,13 @@ def draw_figure(
     ax = fig.add_subplot()
     # "auto": cells of 3 px or more are sharp blocks of their exact colour; smaller ones (big
     # grids) are filtered rather than decimated, so thin walls do not vanish.
-    ax.imshow(field_rgb(scene.field, scene.walls, scale, at), interpolation="auto", origin="upper")
+    shades_probability = scene.ensemble > 1 and at is not None
+    if shades_probability:
+        assert at is not None
+        image = _probability_image(scene, at)
+    else:
+        image = field_rgb(scene.field, scene.walls, scale, at)
+    ax.imshow(image, interpolation="auto", origin="upper")
     ax.set_xlim(-0.5, scene.width - 0.5)
     ax.set_ylim(scene.height - 0.5, -0.5)
     ax.set_xlabel("x (column)", fontsize=9)
@@ -228,19 +315,13 @@ def draw_figure(
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
 
-    palette = np.array(field_palette(scale), dtype=np.float64) / 255.0
-    mappable = ScalarMappable(norm=Normalize(0, scale + 1), cmap=ListedColormap(palette))
-    bar = fig.colorbar(mappable, ax=ax, shrink=0.85, pad=0.02, aspect=30)
-    bar.set_label("occupied from time step" + (f" (shown: up to t={at})" if at else ""), fontsize=9)
-    bar.ax.tick_params(labelsize=8)
-    if field_levels(scale) == scale + 1 and scale <= 24:
-        # One band per step: label each band at its middle, not at its edges.
-        every = 1 if scale <= 12 else 2
-        steps = list(range(0, scale + 1, every))
-        bar.set_ticks([k + 0.5 for k in steps], labels=[str(k) for k in steps])
+    if by_margin:  # the outer bar: the shading's own bar goes beside the grid
+        _margin_bar(fig, ax)
+    if shades_probability:
+        assert at is not None
+        _probability_bar(fig, ax, scene, at)
     else:
-        bar.locator = MaxNLocator(integer=True, nbins=8)
-        bar.update_ticks()
+        _time_bar(fig, ax, scene, scale, at)
 
     # Obstacles: seeds outlined, surprises' extents dashed, each obstacle labelled once.
     shown = [ob for ob in scene.obstacles if at is None or ob.appears_at <= at]
@@ -264,6 +345,7 @@ def draw_figure(
             ticks=not compare,
             layer=i,
             layers=len(scene.routes),
+            by_margin=by_margin,
         )
 
     until = scene.end_time if at is None else at
@@ -294,7 +376,7 @@ def draw_figure(
         clip_on=False,
     )
 
-    ax.set_title(_title(scene, at), fontsize=10.5)
+    ax.set_title(_title(scene, at, width_px), fontsize=10.5)
     fig.legend(
         handles=handles,
         loc="outside lower center",
@@ -317,6 +399,32 @@ def draw_figure(
     # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
     Image.fromarray(rgba[:, :, :3].copy()).save(buf, format="PNG", optimize=True)
     return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
+
+
+def _probability_image(scene: Scene, at: int) -> npt.NDArray[np.uint8]:
+    probability = scene.probability_at(at)
+    assert probability is not None, "an ensemble"
+    levels = probability_levels(scene.ensemble)
+    return probability_rgb(probability_band(probability, levels), scene.walls, levels)
+
+
+def _time_bar(fig: Figure, ax: Axes, scene: Scene, scale: int, at: int | None) -> None:
+    palette = np.array(field_palette(scale), dtype=np.float64) / 255.0
+    mappable = ScalarMappable(norm=Normalize(0, scale + 1), cmap=ListedColormap(palette))
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.85, pad=0.02, aspect=30)
+    label = "occupied from time step" + (f" (shown: up to t={at})" if at else "")
+    if scene.ensemble > 1:
+        label += f"; T_q, q={scene.confidence:g} of {scene.ensemble} members"
+    bar.set_label(label, fontsize=9)
+    bar.ax.tick_params(labelsize=8)
+    if field_levels(scale) == scale + 1 and scale <= 24:
+        # One band per step: label each band at its middle, not at its edges.
+        every = 1 if scale <= 12 else 2
+        steps = list(range(0, scale + 1, every))
+        bar.set_ticks([k + 0.5 for k in steps], labels=[str(k) for k in steps])
+    else:
+        bar.locator = MaxNLocator(integer=True, nbins=8)
+        bar.update_ticks()
 
 
 _MAX_LABELS = 40  # more obstacles than this: labels would only cover the grid
@@ -368,7 +476,7 @@ def _label_obstacles(
         )
 
 
-def _title(scene: Scene, at: int | None) -> str:
+def _title(scene: Scene, at: int | None, width_px: int = 800) -> str:
     if len(scene.routes) > 1:
         line = " vs ".join(r.planner for r in scene.routes)
     else:
@@ -376,7 +484,9 @@ def _title(scene: Scene, at: int | None) -> str:
         line = f"{route.planner}: {summary(route)}"
     if at is not None:
         line += f"  |  state at t={at}"
-    return f"{scene.name}\n{line}"
+    # About 7 px a character at 10.5 pt over the axes: longer lines wrap instead of clipping.
+    width = max(40, (width_px - 260) * 2 // 15)
+    return "\n".join([scene.name, *textwrap.wrap(line, width)])
 
 
 def time_ticks(end: int) -> list[int]:
@@ -399,11 +509,14 @@ def _draw_route(
     ticks: bool,
     layer: int = 0,
     layers: int = 1,
+    by_margin: bool = False,
 ) -> None:
     res = route.result
     traj = np.asarray(res.trajectory, dtype=np.float64)
     if at is not None:
         traj = traj[: min(at, route.end_time) + 1]
+    if by_margin and len(traj) > 1:
+        _draw_margin_line(ax, traj, route.margins)
     plot = ax.plot
     if plans:
         intervals = res.intervals
@@ -424,7 +537,7 @@ def _draw_route(
                     ls=(0, (2, 2)),
                     zorder=3,
                 )
-    if len(traj) > 1:
+    if len(traj) > 1 and not by_margin:
         # Under comparison, routes nest: the first is the widest, so shared stretches show
         # every colour as stripes instead of the last route hiding the others.
         width = 2.4 + 2.6 * (layers - 1 - layer)
@@ -480,3 +593,17 @@ def _draw_route(
     hit = res.verified.first_collision
     if hit is not None and (at is None or hit.time <= at):
         plot(*hit.cell, ls="", marker="X", ms=12, mfc=colour, mec=INK, zorder=9)
+
+
+def _draw_margin_line(
+    ax: Axes, traj: npt.NDArray[np.float64], margins: tuple[int | None, ...]
+) -> None:
+    """The trajectory, each move in the colour of the margin kept on arriving (step t's)."""
+    palette = _rgb01(margin_palette())
+    segments = [(tuple(traj[t - 1]), tuple(traj[t])) for t in range(1, len(traj))]
+    colours = [palette[margin_bin(margins[t])] for t in range(1, len(traj))]
+    # A dark edge under it: the pale middle of the ramp still reads on pale shading.
+    ax.plot(traj[:, 0], traj[:, 1], color=INK, lw=4.6, solid_capstyle="round", zorder=4.9)
+    ax.add_collection(
+        LineCollection(segments, colors=colours, linewidths=3.0, capstyle="round", zorder=5)
+    )

@@ -17,12 +17,14 @@ import numpy.typing as npt
 
 from caplan.core import prepare
 from caplan.engine import run
+from caplan.ensemble import MemberFields
 from caplan.errors import PlanningTimeout, ScenarioError
 from caplan.field import NEVER
 from caplan.limits import InputLimits
 from caplan.registry import Registry, default_registry
 from caplan.result import Interval, Result
 from caplan.scenario import Cell, Scenario, load_scenario
+from caplan.verify import interval_margins
 
 __all__ = [
     "ObstacleInfo",
@@ -33,6 +35,7 @@ __all__ = [
     "build_scene",
     "frame_times",
     "parse_planners",
+    "step_margins",
 ]
 
 IntArray = npt.NDArray[np.int64]
@@ -53,10 +56,11 @@ class ObstacleInfo:
 
 @dataclass(frozen=True)
 class Route:
-    """One planner's run."""
+    """One planner's run, and the margin it kept at each step (``step_margins``)."""
 
     planner: str
     result: Result
+    margins: tuple[int | None, ...] = ()
 
     @property
     def end_time(self) -> int:
@@ -79,6 +83,26 @@ class Scene:
     start: Cell
     goals: tuple[tuple[int, Cell], ...]  # (from time, goal), the first at t = 0
     routes: tuple[Route, ...]
+    members: MemberFields | None = None  # each member's true field; None for one world
+    confidence: float = 1.0  # planner.confidence: ``field`` is T_q at this q
+    margin: int = 0  # robot.margin the planners kept
+
+    @property
+    def ensemble(self) -> int:
+        """K, the number of member worlds (1 without an ensemble)."""
+        return 1 if self.members is None else self.members.members
+
+    @property
+    def margin_colours(self) -> bool:
+        """Whether the trajectory is drawn in its margin's colours rather than its planner's:
+        one route, where margins are the point (an ensemble, a margin kept, max_margin)."""
+        if len(self.routes) != 1:
+            return False
+        return self.ensemble > 1 or self.margin > 0 or self.routes[0].planner == "max_margin"
+
+    def probability_at(self, t: int) -> npt.NDArray[np.float64] | None:
+        """P(occupied at t) over the members, cell by cell (None for one world)."""
+        return None if self.members is None else self.members.probability_at(t)
 
     @property
     def height(self) -> int:
@@ -142,7 +166,8 @@ def build_scene(
             raise PlanningTimeout()
         world = prepare(model, planner=planner, registry=registry, limits=limits)
         result = run(world, deadline=deadline)
-        routes.append(Route(planner=result.planner, result=result))
+        margins = step_margins(result.trajectory, world.member_fields, world.corner_cutting)
+        routes.append(Route(planner=result.planner, result=result, margins=margins))
         if progress is not None:
             progress(i + 1, len(planners))
     assert world is not None, "at least one planner"
@@ -164,7 +189,20 @@ def build_scene(
         start=model.start,
         goals=tuple(goals),
         routes=tuple(routes),
+        members=world.member_fields if world.member_fields.members > 1 else None,
+        confidence=float(model.planner.confidence),
+        margin=world.margin,
     )
+
+
+def step_margins(
+    trajectory: Sequence[Cell], members: MemberFields, corner_cutting: bool
+) -> tuple[int | None, ...]:
+    """The margin T(c) - t - 1 kept at each step t, least over the cells checked at t and the
+    earliest member at each (SPEC section 9: the verdict's own computation, one step a span);
+    None where none of them is ever occupied. Their least is ``verified.min_margin``."""
+    spans = [(t - 1, t) for t in range(len(trajectory))]
+    return tuple(interval_margins(trajectory, members, corner_cutting, spans))
 
 
 def active_interval(result: Result, t: int) -> Interval | None:

@@ -3,6 +3,11 @@
 Routes use the Okabe-Ito palette (distinguishable with every common colour-vision deficiency);
 the occupancy time is viridis (perceptually even, readable in greyscale), cut into at most
 ``MAX_LEVELS`` bands so that a cell's colour is a function of its time a test can recompute.
+
+An ensemble's P(occupied at t) is a ramp of purples (pale for a few members, dark for most,
+a full colour for all of them), clear of both viridis and the margin colours drawn over it. A
+trajectory coloured by its margin uses a diverging ramp in a few fixed bins: red where it was
+hit, warm where the fire was close, cool where it was far or never came.
 """
 
 from __future__ import annotations
@@ -13,11 +18,14 @@ import numpy.typing as npt
 from caplan.field import NEVER
 
 __all__ = [
+    "CERTAIN",
     "FREE",
     "GOAL",
     "INK",
     "LATER",
+    "MARGIN_BINS",
     "MAX_LEVELS",
+    "MAX_PROBABILITY_LEVELS",
     "OKABE_ITO",
     "RGB",
     "SURPRISE",
@@ -27,6 +35,13 @@ __all__ = [
     "field_palette",
     "field_rgb",
     "hex_rgb",
+    "margin_bin",
+    "margin_bins",
+    "margin_palette",
+    "probability_band",
+    "probability_levels",
+    "probability_palette",
+    "probability_rgb",
     "route_colour",
 ]
 
@@ -113,3 +128,81 @@ def field_rgb(
         out[(field > end_time) & (field < NEVER)] = hex_rgb(LATER)
     out[walls] = hex_rgb(WALL)
     return out
+
+
+# -- an ensemble's probability of occupation ---------------------------------------------------
+
+MAX_PROBABILITY_LEVELS = 20
+CERTAIN = "#3F007D"  # every member occupies the cell: the darkest purple, a colour of its own
+
+
+def probability_levels(members: int) -> int:
+    """How many bands P = 0 .. 1 is cut into: one per member count, at most 20."""
+    return int(min(max(members, 1), MAX_PROBABILITY_LEVELS))
+
+
+def probability_band(probability: npt.NDArray[np.float64], levels: int) -> IntArray:
+    """floor(p * levels) for each cell: 0 free in every member, ``levels`` occupied in all.
+
+    p is a count over K members, so p * levels is a whole number whenever the bands are the
+    members (levels = K); the small nudge keeps 0.3 * 10 = 2.9999... in band 3.
+    """
+    return np.asarray(np.floor(probability * levels + 1e-9), dtype=np.int64)
+
+
+def probability_palette(levels: int) -> list[RGB]:
+    """The colours of bands 1 .. levels (band 0 is free white): a ramp, then CERTAIN."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["Purples"]
+    # From a lavender that stands out from white to a mid purple; all members: CERTAIN.
+    stops = np.linspace(0.3, 0.72, levels - 1) if levels > 2 else np.array([0.45])[: levels - 1]
+    rgba = (np.asarray(cmap(stops))[:, :3] * 255.0 + 0.5).astype(np.int64)
+    ramp = [(int(r), int(g), int(b)) for r, g, b in rgba]
+    return [*ramp, hex_rgb(CERTAIN)]
+
+
+def probability_rgb(bands: IntArray, walls: BoolGrid, levels: int) -> npt.NDArray[np.uint8]:
+    """An ``(H, W, 3)`` image of the probability bands: one pixel per cell."""
+    palette = np.array([hex_rgb(FREE), *probability_palette(levels)], dtype=np.uint8)
+    out = palette[np.clip(bands, 0, levels)]
+    out[walls] = hex_rgb(WALL)
+    return np.asarray(out, dtype=np.uint8)
+
+
+# -- a trajectory's margin ----------------------------------------------------------------------
+
+MARGIN_BINS: tuple[tuple[int, str], ...] = (
+    (-(2**62), "< 0 (hit)"),
+    (0, "0"),
+    (1, "1-2"),
+    (3, "3-5"),
+    (6, "6-10"),
+    (11, "11-20"),
+    (21, "> 20 or never"),
+)
+"""(least margin of the bin, its label), in steps; a step whose cells are never occupied is in
+the last bin."""
+
+# RdYlBu read at these points: deep red, orange, yellow-orange, pale yellow, pale blue, blue.
+_MARGIN_STOPS = (0.0, 0.2, 0.32, 0.45, 0.68, 0.82, 0.97)
+
+
+def margin_bins() -> list[int]:
+    """The least margin of each bin after the first (the boundaries of a colour bar)."""
+    return [low for low, _ in MARGIN_BINS[1:]]
+
+
+def margin_bin(margin: int | None) -> int:
+    """The bin of one step's margin (None: never occupied, the coolest)."""
+    if margin is None:
+        return len(MARGIN_BINS) - 1
+    return int(np.searchsorted(np.array(margin_bins()), margin, side="right"))
+
+
+def margin_palette() -> list[RGB]:
+    """The colour of each margin bin, hit first."""
+    from matplotlib import colormaps
+
+    rgba = np.asarray(colormaps["RdYlBu"](np.array(_MARGIN_STOPS)))[:, :3]
+    return [(int(r), int(g), int(b)) for r, g, b in (rgba * 255.0 + 0.5).astype(np.int64)]
