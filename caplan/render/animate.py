@@ -17,8 +17,10 @@ import numpy.typing as npt
 from PIL import Image, ImageDraw, ImageFont
 
 from caplan.render.figure import CellGeometry, RenderedImage, summary
-from caplan.render.scene import Progress, Route, Scene, active_interval, frame_times
+from caplan.render.fleet import TRAIL, fleet_summary
+from caplan.render.scene import Fleet, Progress, Route, Scene, active_interval, frame_times
 from caplan.render.style import (
+    AGENT_COLOURS,
     FREE,
     GOAL,
     INK,
@@ -27,6 +29,10 @@ from caplan.render.style import (
     band_of,
     field_palette,
     hex_rgb,
+    margin_bin,
+    margin_palette,
+    probability_levels,
+    probability_palette,
     route_colour,
 )
 
@@ -50,7 +56,10 @@ _ROUTES = 4  # routes take two slots each: full and faint
 @dataclass(frozen=True)
 class Palette:
     colours: list[RGB]
-    band0: int  # palette index of the earliest occupancy band
+    band0: int  # palette index of the earliest occupancy band (the last slots: the bands)
+    prob0: int = -1  # probability bands 1 .. levels (an ensemble)
+    margin0: int = -1  # the margin bins (a trajectory in its margin's colours)
+    agent0: int = -1  # agents: each colour full, then two fading shades for its trail
 
     def route(self, i: int) -> int:
         return _ROUTES + 2 * i
@@ -78,9 +87,21 @@ def _palette(scene: Scene) -> Palette:
     for i, route in enumerate(scene.routes):
         full = hex_rgb(route_colour(route.planner, i))
         colours += [full, _blend(full, 0.45)]
+    prob0 = margin0 = agent0 = -1
+    if scene.ensemble > 1:
+        prob0 = len(colours)
+        colours += probability_palette(probability_levels(scene.ensemble))
+    if scene.margin_colours:
+        margin0 = len(colours)
+        colours += margin_palette()
+    if scene.fleet is not None:
+        agent0 = len(colours)
+        for colour in AGENT_COLOURS:
+            full = hex_rgb(colour)
+            colours += [full, _blend(full, 0.6), _blend(full, 0.3)]
     band0 = len(colours)
     colours += field_palette(scene.end_time)
-    return Palette(colours, band0)
+    return Palette(colours, band0, prob0, margin0, agent0)
 
 
 def frame_layout(
@@ -114,6 +135,7 @@ class _Painter:
         self.palette = _palette(scene)
         self.geometry, self.cell, self.size = frame_layout(scene, width_px)
         self.bands = band_of(scene.field, scene.end_time) + self.palette.band0
+        self.thresholds = _probability_thresholds(scene)
         self.font = _font(13)
         self.small = _font(11)
         rows, cols = np.indices((scene.height * self.cell, scene.width * self.cell))
@@ -127,8 +149,13 @@ class _Painter:
     def grid(self, t: int) -> npt.NDArray[np.uint8]:
         scene = self.scene
         idx = np.full(scene.walls.shape, _FREE, dtype=np.uint8)
-        occupied = scene.field <= t
-        idx[occupied] = self.bands[occupied]
+        if self.thresholds is not None:
+            # P(occupied at t) in bands: how many of the band thresholds t has reached.
+            band = np.count_nonzero(self.thresholds <= t, axis=0)
+            idx[band > 0] = self.palette.prob0 + band[band > 0] - 1
+        else:
+            occupied = scene.field <= t
+            idx[occupied] = self.bands[occupied]
         idx[scene.walls] = _WALL
         big = np.repeat(np.repeat(idx, self.cell, axis=0), self.cell, axis=1)
         if scene.surprise_field is not None:
@@ -147,6 +174,11 @@ class _Painter:
         image.putpalette(self.palette.flat())
         draw = ImageDraw.Draw(image)
         draw.fontmode = "1"  # no anti-aliasing: palette images keep exact colours
+        if scene.fleet is not None:
+            self._markers(draw, t)
+            self._fleet(draw, scene.fleet, t)
+            self._text(draw, t)
+            return image
         for i, route in enumerate(scene.routes):
             self._route(draw, i, route, t)
         self._markers(draw, t)
@@ -158,6 +190,31 @@ class _Painter:
             draw.ellipse([x - r, y - r, x + r, y + r], fill=self.palette.route(i), outline=_INK)
         self._text(draw, t)
         return image
+
+    def _fleet(self, draw: ImageDraw.ImageDraw, fleet: Fleet, t: int) -> None:
+        """Every agent still there: its trail fading with age, then its dot."""
+        p = self.palette
+        line = max(1, self.cell // 3)
+        colours = len(AGENT_COLOURS)
+        for i in range(fleet.size):
+            trail = fleet.trail(i, t, TRAIL)
+            slot = p.agent0 + 3 * (i % colours)
+            for k in range(1, len(trail)):
+                age = len(trail) - 1 - k  # 0: the latest move
+                shade = 0 if age < TRAIL // 3 else 1 if age < 2 * TRAIL // 3 else 2
+                draw.line(
+                    [self.centre(trail[k - 1]), self.centre(trail[k])],
+                    fill=slot + shade,
+                    width=line,
+                )
+        r = max(1.5, self.cell * (0.45 if fleet.size > 10 else 0.7))
+        for i in range(fleet.size):
+            here = fleet.position_at(i, t)
+            if here is None:
+                continue
+            x, y = self.centre(here)
+            fill = p.agent0 + 3 * (i % colours)
+            draw.ellipse([x - r, y - r, x + r, y + r], fill=fill, outline=_INK if r >= 3 else None)
 
     def _route(self, draw: ImageDraw.ImageDraw, i: int, route: Route, t: int) -> None:
         res = route.result
@@ -172,7 +229,14 @@ class _Painter:
                     width=max(1, line * 2 // 3),
                 )
         done = res.trajectory[: min(t, route.end_time) + 1]
-        if len(done) > 1:
+        if len(done) > 1 and self.palette.margin0 >= 0:
+            # Each move in the colour of the margin kept on arriving, over a dark edge.
+            points = [self.centre(c) for c in done]
+            draw.line(points, fill=_INK, width=line + 2, joint="curve")
+            for k in range(1, len(done)):
+                slot = self.palette.margin0 + margin_bin(route.margins[k])
+                draw.line([points[k - 1], points[k]], fill=slot, width=line)
+        elif len(done) > 1:
             draw.line(
                 [self.centre(c) for c in done],
                 fill=self.palette.route(i),
@@ -183,16 +247,21 @@ class _Painter:
     def _markers(self, draw: ImageDraw.ImageDraw, t: int) -> None:
         scene = self.scene
         r = max(4, int(self.cell * 1.4))
-        sx, sy = self.centre(scene.start)
-        draw.rectangle([sx - r, sy - r, sx + r, sy + r], outline=_INK, width=2)
-        gx, gy = self.centre(scene.goal_at(t))
+        if scene.start is not None:
+            sx, sy = self.centre(scene.start)
+            draw.rectangle([sx - r, sy - r, sx + r, sy + r], outline=_INK, width=2)
+        stars = scene.fleet.exits if scene.fleet is not None else (scene.goal_at(t),)
+        # A fleet's exits are many and its agents pass by them: smaller stars.
+        big = r if scene.fleet is None else max(3, int(self.cell * 0.6))
         angles = np.linspace(-np.pi / 2, 1.5 * np.pi, 11)[:-1]
-        radii = np.where(np.arange(10) % 2 == 0, r * 1.5, r * 0.6)
-        star = [
-            (gx + float(a) * np.cos(b), gy + float(a) * np.sin(b))
-            for a, b in zip(radii, angles, strict=True)
-        ]
-        draw.polygon(star, fill=_GOAL, outline=_INK)
+        radii = np.where(np.arange(10) % 2 == 0, big * 1.5, big * 0.6)
+        for goal in stars:
+            gx, gy = self.centre(goal)
+            star = [
+                (gx + float(a) * np.cos(b), gy + float(a) * np.sin(b))
+                for a, b in zip(radii, angles, strict=True)
+            ]
+            draw.polygon(star, fill=_GOAL, outline=_INK)
         for ob in scene.obstacles:
             if ob.appears_at <= t:
                 cx, cy = self.centre(ob.seed.mean(axis=0))
@@ -215,22 +284,36 @@ class _Painter:
             for o in scene.obstacles
             if o.surprise and o.appears_at <= t < o.appears_at + 8
         ]
-        if t >= scene.end_time and len(scene.routes) == 1:
+        if scene.fleet is not None:
+            news = [fleet_summary(scene.fleet, t)]
+        elif t >= scene.end_time and len(scene.routes) == 1:
             news = [summary(scene.routes[0])]
         status = f"t = {t}" + (f"   {'; '.join(news)}" if news else "")
         draw.text((_MARGIN, 23), status, fill=_INK, font=self.font)
         # Footer: the occupancy-time scale, and which colour is which robot.
         top = height - _FOOTER + 8
-        bands = len(self.palette.colours) - self.palette.band0
         bar_w = min(200, width // 3)
+        if self.thresholds is not None:
+            first, bands = self.palette.prob0, probability_levels(scene.ensemble)
+            labels = ("> 0", "1", f"P(occupied) over {scene.ensemble} members")
+        else:
+            first, bands = self.palette.band0, len(self.palette.colours) - self.palette.band0
+            labels = ("0", f"t={scene.end_time}", "occupied since")
         for k in range(bar_w):
-            band = self.palette.band0 + (k * bands) // bar_w
+            band = first + (k * bands) // bar_w
             draw.line([(_MARGIN + k, top), (_MARGIN + k, top + 10)], fill=band)
-        draw.text((_MARGIN, top + 13), "0", fill=_INK, font=self.small)
-        end_label = f"t={scene.end_time}"
-        draw.text((_MARGIN + bar_w, top + 13), end_label, fill=_INK, font=self.small, anchor="ra")
-        draw.text((_MARGIN + bar_w + 8, top - 1), "occupied since", fill=_INK, font=self.small)
+        draw.text((_MARGIN, top + 13), labels[0], fill=_INK, font=self.small)
+        draw.text((_MARGIN + bar_w, top + 13), labels[1], fill=_INK, font=self.small, anchor="ra")
+        draw.text((_MARGIN + bar_w + 8, top - 1), labels[2], fill=_INK, font=self.small)
         x = _MARGIN + bar_w + 8
+        if scene.fleet is not None:
+            draw.text((x, top + 13), f"{scene.fleet.size} agents", fill=_INK, font=self.small)
+            return
+        if self.palette.margin0 >= 0:
+            draw.text(
+                (x, top + 13), "path: red hit, warm close, blue far", fill=_INK, font=self.small
+            )
+            return
         for i, route in enumerate(scene.routes):
             y = top + 20
             draw.line([(x, y), (x + 18, y)], fill=self.palette.route(i), width=4)
@@ -238,6 +321,18 @@ class _Painter:
             x += 30 + int(draw.textlength(route.planner, font=self.small))
         if any(o.surprise for o in scene.obstacles):
             draw.text((x, top + 13), "striped: surprise", fill=_INK, font=self.small)
+
+
+def _probability_thresholds(scene: Scene) -> npt.NDArray[np.int64] | None:
+    """For an ensemble, (levels, H, W): the ceil(l K / levels)-th smallest member time for
+    l = 1 .. levels, so that P(occupied at t) is in band l exactly when t has reached the
+    l-th of them (band = floor(P * levels), the figure's band). None for one world."""
+    if scene.members is None:
+        return None
+    k = scene.members.members
+    levels = probability_levels(k)
+    ranks = [-(-(level * k) // levels) for level in range(1, levels + 1)]
+    return np.stack([scene.members.order_statistic(rank) for rank in ranks])
 
 
 def draw_frame(

@@ -27,6 +27,7 @@ from matplotlib.ticker import MaxNLocator
 from PIL import Image
 
 from caplan.field import NEVER
+from caplan.render.fleet import draw_fleet, fleet_handles, fleet_summary
 from caplan.render.outline import mask_outline
 from caplan.render.scene import ObstacleInfo, Route, Scene, active_interval
 from caplan.render.style import (
@@ -183,17 +184,8 @@ def _outline(ax: Axes, mask: np.ndarray, *, style: str, width: float, z: int) ->
         )
 
 
-def draw_figure(
-    scene: Scene,
-    *,
-    at: int | None = None,
-    width_px: int = 800,
-) -> RenderedImage:
-    """Draw ``scene`` as a PNG: the whole run, or with ``at`` the state at that time."""
-    end = scene.end_time
-    scale = max(end, at or 0)  # the colour scale reaches the moment drawn, even past the run
-    compare = len(scene.routes) > 1
-
+def _robot_handles(scene: Scene, at: int | None, compare: bool) -> list[object]:
+    """The legend entries of one robot's run (or several planners' runs compared)."""
     handles: list[object] = []
     by_margin = scene.margin_colours
     for i, route in enumerate(scene.routes):
@@ -262,6 +254,25 @@ def draw_figure(
                 [], [], ls="", marker="*", mfc="white", mec=INK, ms=12, label="goal before it moved"
             )
         )
+    return handles
+
+
+def draw_figure(
+    scene: Scene,
+    *,
+    at: int | None = None,
+    width_px: int = 800,
+) -> RenderedImage:
+    """Draw ``scene`` as a PNG: the whole run, or with ``at`` the state at that time."""
+    end = scene.end_time
+    scale = max(end, at or 0)  # the colour scale reaches the moment drawn, even past the run
+    compare = len(scene.routes) > 1
+
+    by_margin = scene.margin_colours
+    if scene.fleet is None:
+        handles = _robot_handles(scene, at, compare)
+    else:
+        handles = fleet_handles(scene.fleet, at)
     handles.append(Patch(facecolor="white", edgecolor=INK, lw=1.0, label="obstacle seed"))
     surprises = [o for o in scene.obstacles if o.surprise and (at is None or o.appears_at <= at)]
     if surprises:
@@ -335,19 +346,50 @@ def draw_figure(
     if len(shown) <= _MAX_LABELS:
         _label_obstacles(ax, scene, shown, fig.get_size_inches())
 
-    for i, route in enumerate(scene.routes):
-        _draw_route(
-            ax,
-            route,
-            route_colour(route.planner, i),
-            at=at,
-            plans=not compare,
-            ticks=not compare,
-            layer=i,
-            layers=len(scene.routes),
-            by_margin=by_margin,
-        )
+    if scene.fleet is not None:
+        draw_fleet(ax, scene.fleet, at, _cell_points(scene, fig.get_size_inches()))
+    else:
+        for i, route in enumerate(scene.routes):
+            _draw_route(
+                ax,
+                route,
+                route_colour(route.planner, i),
+                at=at,
+                plans=not compare,
+                ticks=not compare,
+                layer=i,
+                layers=len(scene.routes),
+                by_margin=by_margin,
+            )
+        _draw_start_and_goals(ax, scene, at)
 
+    ax.set_title(_title(scene, at, width_px), fontsize=10.5)
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=ncols,
+        fontsize=8.5,
+        frameon=False,
+        handlelength=2.2,
+        columnspacing=1.4,
+    )
+
+    canvas.draw()  # type: ignore[no-untyped-call]
+    width, height = (int(v) for v in canvas.get_width_height())
+    p0 = ax.transData.transform((0.0, 0.0))
+    p1 = ax.transData.transform((1.0, 1.0))
+    geometry = CellGeometry(
+        x0=float(p0[0]), sx=float(p1[0] - p0[0]), y0=float(height - p0[1]), sy=float(p0[1] - p1[1])
+    )
+    rgba = np.asarray(canvas.buffer_rgba())  # type: ignore[no-untyped-call]
+    buf = io.BytesIO()
+    # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
+    Image.fromarray(rgba[:, :, :3].copy()).save(buf, format="PNG", optimize=True)
+    return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
+
+
+def _draw_start_and_goals(ax: Axes, scene: Scene, at: int | None) -> None:
+    assert scene.start is not None, "a single robot's scene"
     until = scene.end_time if at is None else at
     goals = [(since, goal) for since, goal in scene.goals if since <= until]
     for n, (_, goal) in enumerate(goals):
@@ -376,29 +418,11 @@ def draw_figure(
         clip_on=False,
     )
 
-    ax.set_title(_title(scene, at, width_px), fontsize=10.5)
-    fig.legend(
-        handles=handles,
-        loc="outside lower center",
-        ncols=ncols,
-        fontsize=8.5,
-        frameon=False,
-        handlelength=2.2,
-        columnspacing=1.4,
-    )
 
-    canvas.draw()  # type: ignore[no-untyped-call]
-    width, height = (int(v) for v in canvas.get_width_height())
-    p0 = ax.transData.transform((0.0, 0.0))
-    p1 = ax.transData.transform((1.0, 1.0))
-    geometry = CellGeometry(
-        x0=float(p0[0]), sx=float(p1[0] - p0[0]), y0=float(height - p0[1]), sy=float(p0[1] - p1[1])
-    )
-    rgba = np.asarray(canvas.buffer_rgba())  # type: ignore[no-untyped-call]
-    buf = io.BytesIO()
-    # Pillow writes no time stamp or software tag: the same scene gives the same bytes.
-    Image.fromarray(rgba[:, :, :3].copy()).save(buf, format="PNG", optimize=True)
-    return RenderedImage(data=buf.getvalue(), size=(width, height), geometry=geometry)
+def _cell_points(scene: Scene, size_in: npt.NDArray[np.float64]) -> float:
+    """About how many points a cell spans (the same estimate as the obstacle labels')."""
+    grid_w = (float(size_in[0]) - 1.75) * _DPI
+    return grid_w / scene.width * 72.0 / _DPI
 
 
 def _probability_image(scene: Scene, at: int) -> npt.NDArray[np.uint8]:
@@ -477,7 +501,9 @@ def _label_obstacles(
 
 
 def _title(scene: Scene, at: int | None, width_px: int = 800) -> str:
-    if len(scene.routes) > 1:
+    if scene.fleet is not None:
+        line = f"{scene.routes[0].planner}: {fleet_summary(scene.fleet, at)}"
+    elif len(scene.routes) > 1:
         line = " vs ".join(r.planner for r in scene.routes)
     else:
         route = scene.routes[0]

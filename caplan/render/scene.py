@@ -27,12 +27,14 @@ from caplan.scenario import Cell, Scenario, load_scenario
 from caplan.verify import interval_margins
 
 __all__ = [
+    "Fleet",
     "ObstacleInfo",
     "Progress",
     "Route",
     "Scene",
     "active_interval",
     "build_scene",
+    "fleet_of",
     "frame_times",
     "parse_planners",
     "step_margins",
@@ -73,6 +75,59 @@ class Route:
 
 
 @dataclass(frozen=True)
+class Fleet:
+    """Many agents' runs as plain lists (SPEC section 11), what the pictures draw of a fleet.
+
+    ``trajectories[i]`` is agent i's cell at t = 0, 1, ... up to its arrival or the run's end;
+    ``arrivals[i]`` its arrival time (None: it did not arrive); ``exits`` every agent's goals;
+    with ``leave`` an agent that arrived is gone from the step after its arrival, otherwise
+    it stays where its trajectory ends.
+    """
+
+    ids: tuple[str, ...]
+    trajectories: tuple[tuple[Cell, ...], ...]
+    arrivals: tuple[int | None, ...]
+    exits: tuple[Cell, ...]
+    leave: bool = True
+    makespan: int | None = None
+
+    def __post_init__(self) -> None:
+        if not len(self.ids) == len(self.trajectories) == len(self.arrivals):
+            raise ValueError("ids, trajectories and arrivals are one per agent")
+        if any(not traj for traj in self.trajectories):
+            raise ValueError("every agent's trajectory has at least its start")
+
+    @property
+    def size(self) -> int:
+        return len(self.ids)
+
+    @property
+    def end_time(self) -> int:
+        """The last step any agent's trajectory reaches."""
+        return max(len(traj) - 1 for traj in self.trajectories)
+
+    def position_at(self, i: int, t: int) -> Cell | None:
+        """Where agent i is at t; None once it has left through its exit."""
+        arrival = self.arrivals[i]
+        if self.leave and arrival is not None and t > arrival:
+            return None
+        traj = self.trajectories[i]
+        return traj[min(max(t, 0), len(traj) - 1)]
+
+    def trail(self, i: int, t: int, length: int) -> tuple[Cell, ...]:
+        """Agent i's cells from t - length to t (fewer near t = 0; none once it has left)."""
+        if self.position_at(i, t) is None:
+            return ()
+        traj = self.trajectories[i]
+        last = min(t, len(traj) - 1)
+        return tuple(traj[max(0, last - length) : last + 1])
+
+    def out_by(self, t: int) -> int:
+        """How many agents have arrived by t."""
+        return sum(1 for a in self.arrivals if a is not None and a <= t)
+
+
+@dataclass(frozen=True)
 class Scene:
     name: str
     walls: BoolGrid
@@ -80,12 +135,13 @@ class Scene:
     surprise_field: IntArray | None  # T of the obstacles added by events alone
     obstacles: tuple[ObstacleInfo, ...]
     has_hazards: bool
-    start: Cell
-    goals: tuple[tuple[int, Cell], ...]  # (from time, goal), the first at t = 0
+    start: Cell | None  # None for a fleet: its agents have their own
+    goals: tuple[tuple[int, Cell], ...]  # (from time, goal), the first at t = 0; () for a fleet
     routes: tuple[Route, ...]
     members: MemberFields | None = None  # each member's true field; None for one world
     confidence: float = 1.0  # planner.confidence: ``field`` is T_q at this q
     margin: int = 0  # robot.margin the planners kept
+    fleet: Fleet | None = None  # the agents of a multi-agent run (then routes hold its result)
 
     @property
     def ensemble(self) -> int:
@@ -96,7 +152,7 @@ class Scene:
     def margin_colours(self) -> bool:
         """Whether the trajectory is drawn in its margin's colours rather than its planner's:
         one route, where margins are the point (an ensemble, a margin kept, max_margin)."""
-        if len(self.routes) != 1:
+        if len(self.routes) != 1 or self.fleet is not None:
             return False
         return self.ensemble > 1 or self.margin > 0 or self.routes[0].planner == "max_margin"
 
@@ -114,10 +170,13 @@ class Scene:
 
     @property
     def end_time(self) -> int:
-        """The last time any route is simulated to (at least 1, so scales are never empty)."""
-        return max([1, *(r.end_time for r in self.routes)])
+        """The last time any route or agent is simulated to (at least 1, so scales are never
+        empty)."""
+        fleet = [] if self.fleet is None else [self.fleet.end_time]
+        return max([1, *(r.end_time for r in self.routes), *fleet])
 
     def goal_at(self, t: int) -> Cell:
+        assert self.goals, "a single robot's scene"
         goal = self.goals[0][1]
         for since, cell in self.goals:
             if since <= t:
@@ -178,7 +237,8 @@ def build_scene(
         surprise_field = np.full(world.walls.shape, NEVER, dtype=np.int64)
         for arrival in world.arrivals:
             np.minimum(surprise_field, arrival.occupancy, out=surprise_field)
-    goals = [(0, model.robot_goal)] + [(g.at, g.goal) for g in world.goal_changes]
+    fleet = None if not model.agents else fleet_of(model, routes[0].result)
+    goals = [] if fleet else [(0, model.robot_goal)] + [(g.at, g.goal) for g in world.goal_changes]
     return Scene(
         name=name or model.name or "scenario",
         walls=world.walls,
@@ -186,12 +246,29 @@ def build_scene(
         surprise_field=surprise_field,
         obstacles=tuple(obstacles),
         has_hazards=world.hazard_field is not None,
-        start=model.robot_start,
+        start=None if fleet else model.robot_start,
         goals=tuple(goals),
         routes=tuple(routes),
         members=world.member_fields if world.member_fields.members > 1 else None,
         confidence=float(model.planner.confidence),
         margin=world.margin,
+        fleet=fleet,
+    )
+
+
+def fleet_of(model: Scenario, result: Result) -> Fleet:
+    """The fleet of a multi-agent scenario and its result, as the pictures take it."""
+    agents = result.agents or []
+    exits: list[Cell] = []
+    for agent in model.agents or []:
+        exits += [g for g in agent.goals if g not in exits]
+    return Fleet(
+        ids=tuple(a.id for a in agents),
+        trajectories=tuple(tuple(a.trajectory) for a in agents),
+        arrivals=tuple(a.arrival_time if a.status == "reached" else None for a in agents),
+        exits=tuple(exits),
+        leave=model.multi.at_goal == "leave",
+        makespan=result.makespan,
     )
 
 

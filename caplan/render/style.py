@@ -18,6 +18,7 @@ import numpy.typing as npt
 from caplan.field import NEVER
 
 __all__ = [
+    "AGENT_COLOURS",
     "CERTAIN",
     "FREE",
     "GOAL",
@@ -30,6 +31,7 @@ __all__ = [
     "RGB",
     "SURPRISE",
     "WALL",
+    "agent_colour",
     "band_of",
     "field_levels",
     "field_palette",
@@ -206,3 +208,26 @@ def margin_palette() -> list[RGB]:
 
     rgba = np.asarray(colormaps["RdYlBu"](np.array(_MARGIN_STOPS)))[:, :3]
     return [(int(r), int(g), int(b)) for r, g, b in (rgba * 255.0 + 0.5).astype(np.int64)]
+
+
+# -- a fleet's agents ----------------------------------------------------------------------------
+
+AGENT_COLOURS = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#7f7f7f",
+    "#bcbd22",
+    "#17becf",
+)
+"""Ten qualitative colours (matplotlib's tab10) that stay apart side by side; agents beyond the
+tenth take them again in turn, so a crowd is told apart by position, not colour."""
+
+
+def agent_colour(i: int) -> str:
+    """Agent i's colour, cycling through ``AGENT_COLOURS``."""
+    return AGENT_COLOURS[i % len(AGENT_COLOURS)]
