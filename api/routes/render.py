@@ -3,6 +3,10 @@
 Body: a scenario, as for ``/v1/plan``. Query: ``planner`` (like ``caplan plan --planner``),
 ``compare`` (several planners on one figure), ``at`` (the state at that time step) and
 ``width`` in pixels. Without the ``viz`` extra the service answers 501 VIZ_MISSING.
+
+An ensemble (``ensemble: K``) with ``at`` is shaded by P(occupied at that step) over its
+members, and a single run of an ensemble or with a margin draws its trajectory in the colours
+of the margin it kept; a fleet (``agents``) is drawn as its agents, where each is at ``at``.
 """
 
 from __future__ import annotations
@@ -90,7 +94,12 @@ async def render_route(
     ] = None,
     # Bounded: the figure's colour bands are int64 arithmetic on the time (10**30 was a 500).
     at: Annotated[
-        int | None, Query(ge=0, le=MAX_STEPS, description="draw the state at this time step")
+        int | None,
+        Query(
+            ge=0,
+            le=MAX_STEPS,
+            description="draw the state at this time step (an ensemble: P(occupied) then)",
+        ),
     ] = None,
     width: Annotated[int, Query(ge=200, le=2000, description="image width, pixels")] = 800,
 ) -> Response:
