@@ -207,8 +207,7 @@ def verify_fleet(
     conflict and no agent meets a hazard in any member; ``members_safe`` counts the members in
     which every agent survives, ``first_collision`` is the earliest over agents and members.
     """
-    fields = _stacked(member_fields)
-    per_agent = [_member_verdict(tr, fields, corner_cutting) for tr in trajectories]
+    per_agent = _fleet_verdicts(trajectories, _stacked(member_fields), corner_cutting)
     own = [_verdict(hits, least) for hits, least in per_agent]
     conflicts = agent_conflicts(trajectories, stays, ids)
     members = len(per_agent[0][0]) if per_agent else 1
@@ -232,6 +231,29 @@ def verify_fleet(
         agent_conflicts=conflicts,
     )
     return verdict, own
+
+
+def _fleet_verdicts(
+    trajectories: Sequence[Sequence[Cell]], fields: IntArray | MemberFields, corner_cutting: bool
+) -> list[tuple[list[Collision | None], int | None]]:
+    """``_member_verdict`` of every trajectory, the fields read once for all of them."""
+    pairs = [checked_pairs(tr, corner_cutting) for tr in trajectories]
+    if not pairs:
+        return []
+    every = CheckedPairs(
+        np.concatenate([p.time for p in pairs]),
+        np.concatenate([p.x for p in pairs]),
+        np.concatenate([p.y for p in pairs]),
+    )
+    times_at = _times_at(every, fields)
+    out = []
+    begin = 0
+    for one in pairs:
+        end = begin + len(one.time)
+        mine = times_at[:, begin:end]
+        out.append((_collisions(mine, one), _least_margin(mine, one)))
+        begin = end
+    return out
 
 
 def agent_conflicts(

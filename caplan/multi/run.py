@@ -32,10 +32,10 @@ from caplan.multi.space import Space, make_space
 from caplan.plugin import MultiPlannerPlugin, MultiSituation, plugin_call
 from caplan.result import AgentResult, Interval, Result, Stats, Status, Verified
 from caplan.scenario import Cell
-from caplan.verify import verify_fleet
+from caplan.verify import checked_pairs, verify_fleet
 from caplan.world import Fleet, World
 
-__all__ = ["FleetIntervalCallback", "fleet_status", "outcome_problem", "run_fleet"]
+__all__ = ["FleetIntervalCallback", "first_hit", "fleet_status", "outcome_problem", "run_fleet"]
 
 IntArray = npt.NDArray[np.int64]
 FleetIntervalCallback = Callable[[Interval], None]
@@ -236,24 +236,24 @@ class _FleetRun:
         return int(min(longest, until_event, self.world.max_time - self.t))
 
     def execute(self, steps: int) -> None:
-        """Move every moving agent ``steps`` steps through the true world."""
-        for k in range(1, steps + 1):
-            self.t += 1
-            for agent in self.agents:
-                if agent.moving and agent.reaches:
-                    self.step(agent, k)
+        """Move every moving agent up to ``steps`` steps through the true world: along its
+        plan until it arrives or the truth reaches it (one numpy pass per agent)."""
+        t0 = self.t
+        for agent in self.agents:
+            if agent.moving and agent.reaches:
+                self.advance(agent, t0, min(steps, len(agent.plan) - 1))
+        self.t = t0 + steps
 
-    def step(self, agent: _Agent, k: int) -> None:
-        before = agent.here
-        here = agent.plan[k] if k < len(agent.plan) else agent.plan[-1]
-        agent.trajectory.append(here)
-        if self.hit(before, here):
+    def advance(self, agent: _Agent, t0: int, n: int) -> None:
+        segment = agent.plan[: n + 1]
+        hit = first_hit(segment, self.world.true_field, t0, self.world.corner_cutting)
+        if hit is not None:
+            agent.trajectory.extend(segment[1 : hit + 1])
             agent.status = "collision"
-        elif agent.reaches and k == len(agent.plan) - 1:
-            agent.status, agent.arrival = "reached", self.t
-
-    def hit(self, before: Cell, here: Cell) -> bool:
-        return self.hit_at(before, here, self.t)
+            return
+        agent.trajectory.extend(segment[1:])
+        if n == len(agent.plan) - 1:
+            agent.status, agent.arrival = "reached", t0 + n
 
     def hit_at(self, before: Cell, here: Cell, t: int) -> bool:
         """The move before -> here into ``t`` meets the true world (SPEC section 3)."""
@@ -362,6 +362,19 @@ class _FleetRun:
         parts = [f"{n} of {len(self.agents)} agents {words[k]}" for k, n in counts.items()]
         text = "; ".join(parts)
         return f"{text} ({self.cut_message})" if self.cut_message else text
+
+
+def first_hit(segment: list[Cell], truth: IntArray, t0: int, corner_cutting: bool) -> int | None:
+    """The first k >= 1 at which moving along ``segment`` (its cell k at t0 + k) meets the
+    truth: the cell stood on, or a unit diagonal's side cells (SPEC section 3)."""
+    if len(segment) < 2:
+        return None
+    pairs = checked_pairs(segment, corner_cutting)
+    later = pairs.time > 0  # the cell at t0 was checked when the agent got there
+    occupied = truth[pairs.y[later], pairs.x[later]] <= pairs.time[later] + t0
+    if not occupied.any():
+        return None
+    return int(pairs.time[later][int(np.argmax(occupied))])
 
 
 def fleet_status(statuses: list[Status]) -> Status:
