@@ -11,6 +11,7 @@ import numpy.typing as npt
 from caplan.engine import IntervalCallback, run
 from caplan.field import NEVER, occupied_at
 from caplan.limits import InputLimits
+from caplan.plugin import MultiPlannerPlugin
 from caplan.registry import BUILTIN_DISTRIBUTION, Registry, default_registry
 from caplan.result import Result
 from caplan.scenario import Scenario, check_time, load_scenario
@@ -137,8 +138,12 @@ def warm_up(registry: Registry | None = None) -> float:
             },
         ],
     }
+    # A planner for many agents warms up on the same grid with two agents (SPEC section 11).
+    fleet = {k: v for k, v in tiny.items() if k not in ("start", "goal")}
+    fleet["agents"] = [{"start": [0, 0], "goal": [3, 2]}, {"start": [3, 2], "goal": [0, 0]}]
     registry = registry or default_registry()
     for name in registry.names("caplan.planners"):
         if registry.distribution_of("caplan.planners", name) == BUILTIN_DISTRIBUTION:
-            plan(tiny, planner=name, registry=registry)
+            many = issubclass(registry.get("caplan.planners", name), MultiPlannerPlugin)
+            plan(fleet if many else tiny, planner=name, registry=registry)
     return time.perf_counter() - began
