@@ -44,7 +44,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        registry = discover(settings.registry_options())
+        registry = discover(settings.registry_options(), lazy=False)  # all listed: import now
         warm_s = 0.0
         if settings.warm_up:
             warm_s = await anyio.to_thread.run_sync(warm_up, registry)

@@ -76,6 +76,7 @@ def _load_all() -> None:
         if _NUMBA is None:
             import numba
 
+            _set_up_target_without_blas()
             _NUMBA = numba
         pending = [d for d in _PENDING if d.dispatcher is None]
         for deferred in pending:
@@ -83,6 +84,26 @@ def _load_all() -> None:
         _PENDING.clear()
         if pending:
             _swap_in(pending)
+
+
+def _set_up_target_without_blas() -> None:
+    """Build numba's CPU target now, with scipy hidden from it.
+
+    Setting its target up, numba imports ``scipy.linalg`` (about a third of its start-up) only
+    to offer ``np.dot`` and ``np.linalg`` inside compiled code, which no caplan kernel uses.
+    Hidden, numba records that BLAS is missing and goes on; scipy stays importable afterwards.
+    If scipy is loaded already there is nothing to save and nothing is hidden.
+    """
+    from numba.core.registry import cpu_target
+
+    hidden = next((m for m in ("scipy", "scipy.linalg") if m not in sys.modules), None)
+    if hidden is not None:
+        sys.modules[hidden] = None  # type: ignore[assignment]  # importing it: ImportError
+    try:
+        cpu_target.target_context.refresh()
+    finally:
+        if hidden is not None and sys.modules.get(hidden, "") is None:
+            del sys.modules[hidden]
 
 
 def _swap_in(done: list[_Deferred]) -> None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import metadata
 from typing import Any, NamedTuple
 
@@ -124,18 +124,31 @@ class RegistryOptions:
 
 def find_entries(groups: Iterable[str] = GROUPS) -> list[PluginEntry]:
     """Every entry point in caplan's groups, sorted, nothing imported."""
+    # One scan of the installed distributions for all groups: each scan reads every
+    # distribution's entry_points.txt (~20 ms per group on a full environment).
+    everything = metadata.entry_points()
+    names: dict[int, tuple[str, str]] = {}  # per distribution object: (name, version)
     found: list[PluginEntry] = []
     for group in groups:
-        for ep in metadata.entry_points(group=group):
-            dist = getattr(ep, "dist", None)
-            dist_name = dist.metadata["Name"] if dist is not None else "unknown"
-            version = dist.version if dist is not None else "?"
+        for ep in everything.select(group=group):
+            dist_name, version = _distribution_of(ep, names)
             found.append(PluginEntry(group, ep.name, ep.value, dist_name, version))
     # Built-ins first, so a third party cannot shadow them; then by distribution for determinism.
     found.sort(
         key=lambda e: (e.group, e.name, e.distribution != BUILTIN_DISTRIBUTION, e.distribution)
     )
     return found
+
+
+def _distribution_of(ep: metadata.EntryPoint, seen: dict[int, tuple[str, str]]) -> tuple[str, str]:
+    """The name and version of the distribution that declares ``ep`` (its METADATA read once)."""
+    dist = getattr(ep, "dist", None)
+    if dist is None:
+        return "unknown", "?"
+    key = id(dist)
+    if key not in seen:
+        seen[key] = (dist.metadata["Name"], dist.version)
+    return seen[key]
 
 
 def _import(entry: PluginEntry) -> Any:
@@ -190,38 +203,92 @@ def load_entry(entry: PluginEntry, options: RegistryOptions) -> LoadedPlugin:
     return LoadedPlugin(entry, obj, None, "ok")
 
 
-@dataclass
 class Registry:
-    """The plugins this process can use, found once."""
+    """The plugins this process can use, found once and imported when first asked for.
 
-    plugins: list[LoadedPlugin] = field(default_factory=list)
+    ``Registry(plugins)`` takes plugins already loaded; ``Registry.lazy(entries, options)``
+    takes entry points and imports one only when a lookup names it (``get``, ``build``,
+    ``distribution_of``), a group when ``names`` or ``group`` lists it, and all of them when
+    ``plugins`` or ``describe`` is read. Either way the same choice is made for every
+    (group, name): the first usable one in entry order, later usable ones marked duplicates.
+    """
 
-    def __post_init__(self) -> None:
+    def __init__(self, plugins: Iterable[LoadedPlugin] = ()) -> None:
+        rows = list(plugins)
+        self._entries: list[PluginEntry] = [p.entry for p in rows]
+        self._rows: list[LoadedPlugin | None] = list(rows)
+        self._options = RegistryOptions()
+        self._index()
+
+    @classmethod
+    def lazy(cls, entries: Iterable[PluginEntry], options: RegistryOptions) -> Registry:
+        """A registry over ``entries`` that imports nothing until a plugin is asked for."""
+        registry = cls()
+        registry._entries = list(entries)
+        registry._rows = [None] * len(registry._entries)
+        registry._options = options
+        registry._index()
+        return registry
+
+    def _index(self) -> None:
+        self._by_key: dict[tuple[str, str], list[int]] = {}
+        for i, entry in enumerate(self._entries):
+            self._by_key.setdefault((entry.group, entry.name), []).append(i)
         self._chosen: dict[tuple[str, str], LoadedPlugin] = {}
-        for i, plugin in enumerate(self.plugins):
-            key = (plugin.entry.group, plugin.entry.name)
-            winner = self._chosen.get(key)
+
+    def _resolve(self, key: tuple[str, str]) -> LoadedPlugin | None:
+        """The plugin chosen for ``key``, importing its candidates (None: no entry has it)."""
+        if key in self._chosen:
+            return self._chosen[key]
+        winner: LoadedPlugin | None = None
+        for i in self._by_key.get(key, ()):
+            plugin = self._rows[i]
+            if plugin is None:
+                plugin = load_entry(self._entries[i], self._options)
             if winner is None:
-                self._chosen[key] = plugin
+                winner = plugin
             elif plugin.status == "ok" and winner.status == "ok":
-                self.plugins[i] = plugin._replace(
+                plugin = plugin._replace(
                     cls=None,
                     status="broken",
                     error=f"duplicate name: {winner.entry.display_name} already provides it",
                 )
             elif winner.status != "ok" and plugin.status == "ok":
-                self._chosen[key] = plugin
+                winner = plugin
+            self._rows[i] = plugin
+        if winner is not None:
+            self._chosen[key] = winner
+        return winner
+
+    def _resolve_group(self, group: str) -> None:
+        for key in self._by_key:
+            if key[0] == group:
+                self._resolve(key)
+
+    @property
+    def plugins(self) -> list[LoadedPlugin]:
+        """Every plugin found, in entry order, all of them imported."""
+        for key in self._by_key:
+            self._resolve(key)
+        return [p for p in self._rows if p is not None]
+
+    def group(self, group: str) -> list[LoadedPlugin]:
+        """The plugins of one group, in entry order, only that group imported."""
+        self._resolve_group(group)
+        rows = zip(self._entries, self._rows, strict=True)
+        return [p for e, p in rows if e.group == group and p is not None]
 
     def names(self, group: str) -> list[str]:
+        self._resolve_group(group)
         return sorted(n for (g, n), p in self._chosen.items() if g == group and p.status == "ok")
 
     def distribution_of(self, group: str, name: str) -> str | None:
         """The distribution that provides plugin ``name`` of ``group`` (None: no such plugin)."""
-        plugin = self._chosen.get((group, name))
+        plugin = self._resolve((group, name))
         return None if plugin is None else plugin.entry.distribution
 
     def get(self, group: str, name: str, *, field: str | None = None) -> type[Plugin]:
-        plugin = self._chosen.get((group, name))
+        plugin = self._resolve((group, name))
         if plugin is None:
             known = ", ".join(self.names(group)) or "none"
             raise UnknownPluginError(
@@ -259,9 +326,14 @@ class Registry:
         return [p.describe() for p in self.plugins]
 
 
-def discover(options: RegistryOptions | None = None) -> Registry:
-    """Find and load every plugin (the pipeline: entries -> load -> check)."""
+def discover(options: RegistryOptions | None = None, *, lazy: bool = True) -> Registry:
+    """Find every plugin (entries -> load -> check); by default each is imported when first used.
+
+    ``lazy=False`` imports and checks all of them now (a service lists them all anyway).
+    """
     options = options or RegistryOptions.from_env()
+    if lazy:
+        return Registry.lazy(find_entries(), options)
     return Registry([load_entry(entry, options) for entry in find_entries()])
 
 

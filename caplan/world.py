@@ -686,7 +686,7 @@ def _tightest_builtin(
     registry: Registry, moves: Moves, costs: FloatArray
 ) -> tuple[HeuristicPlugin, str, float]:
     best: tuple[float, str, HeuristicPlugin, float] | None = None
-    for entry in registry.plugins:
+    for entry in registry.group("caplan.heuristics"):
         if (
             entry.entry.group != "caplan.heuristics"
             or entry.cls is None

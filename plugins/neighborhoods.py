@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-from scipy import ndimage
 
 from caplan.plugin import NeighborhoodPlugin
 
@@ -52,6 +51,8 @@ class Moore(NeighborhoodPlugin):
         return np.stack([dx[keep], dy[keep]], axis=1)
 
     def distance_through_walls(self, seeds: npt.NDArray[np.bool_]) -> IntArray | None:
+        from scipy import ndimage  # here, not at the top: it costs ~0.3 s of every start-up
+
         # Steps of a range-k Moore neighbourhood to reach a cell = ceil(Chebyshev distance / k).
         cheb = ndimage.distance_transform_cdt(~seeds, metric="chessboard")
         return _ceil_div(cheb, self.params.range)
@@ -71,6 +72,8 @@ class VonNeumann(NeighborhoodPlugin):
         return np.stack([dx[keep], dy[keep]], axis=1)
 
     def distance_through_walls(self, seeds: npt.NDArray[np.bool_]) -> IntArray | None:
+        from scipy import ndimage  # lazily, as in Moore
+
         # Steps of a range-k diamond = ceil(Manhattan distance / k).
         taxi = ndimage.distance_transform_cdt(~seeds, metric="taxicab")
         return _ceil_div(taxi, self.params.range)

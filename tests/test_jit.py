@@ -30,6 +30,17 @@ def test_planning_loads_numba_when_jit_is_on() -> None:
     assert ("numba" in _imports_after(code)) == JIT_ENABLED
 
 
+def test_scipy_stays_importable_after_numba_is_set_up() -> None:
+    # caplan hides scipy from numba while numba sets its target up (caplan._jit): only then.
+    code = (
+        "import caplan\n"
+        "caplan.plan({'grid': {'walls': ['...', '...']}, 'start': [0, 0], 'goal': [2, 1]})\n"
+        "from scipy import linalg, ndimage\n"
+        "assert linalg.norm([3.0, 4.0]) == 5.0"
+    )
+    assert "scipy.linalg" in _imports_after(code)
+
+
 @njit
 def twice(a: np.ndarray) -> int:
     return int(a.sum()) * 2
