@@ -1,4 +1,4 @@
-"""``python -m benchmarks [--smoke] [--quick] [--only static,fronts,paper,growth,agents]``.
+"""``python -m benchmarks [--smoke] [--quick] [--only SECTION,...]`` (sections: SECTIONS below).
 
 Runs caplan and its peers in this process, prints the markdown table and writes
 ``benchmarks/results/<section>.json``, ``latest.json``, ``latest.md`` and ``growth.png``
@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from benchmarks import agents, fronts, growth, paper, static
+from benchmarks import agents, fronts, growth, paper, startup, static
 from benchmarks.harness import Config, machine_info, write_json
 from benchmarks.report import markdown
 
@@ -26,6 +26,8 @@ SECTIONS: dict[str, Callable[[Config], dict[str, Any]]] = {
     "fronts": fronts.run,
     "paper": paper.run,
     "growth": growth.run,
+    "field": growth.run_field,
+    "startup": startup.run,
     "agents": agents.run,
 }
 

@@ -114,6 +114,44 @@ def _growth(res: dict[str, Any]) -> list[str]:
     return out
 
 
+def _field(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Field with every rate different (target: 1000² x 100 obstacles <= 50 ms, "
+        "1000 obstacles <= 200 ms)",
+        "",
+        "`build_field` on an open grid, single-cell obstacles through walls, half Moore, half "
+        "von Neumann.",
+        "",
+        "| grid | obstacles | rates | build ms | build ms CPU |",
+        "|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        rates = "one per obstacle" if r["distinct_rates"] else "4"
+        out.append(
+            f"| {r['grid']}² | {r['obstacles']} | {rates} | {_ms(r['build_ms'])} "
+            f"| {_ms(r['build_cpu_ms'])} |"
+        )
+    return out
+
+
+def _startup(res: dict[str, Any]) -> list[str]:
+    out = [
+        "## Start-up: one whole `caplan plan` process, numba's cache warm",
+        "",
+        "| command | runs | wall s (min / median / max) | CPU s (min / median / max) | target |",
+        "|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        wall, cpu = r["wall_s"], r["cpu_s"]
+        out.append(
+            f"| `{r['command']}` | {r['runs']} "
+            f"| {wall['min']:.2f} / {wall['median']:.2f} / {wall['max']:.2f} "
+            f"| {cpu['min']:.2f} / {cpu['median']:.2f} / {cpu['max']:.2f} "
+            f"| <= {r['target_s']} s wall |"
+        )
+    return out
+
+
 def markdown(results: dict[str, Any]) -> str:
     info = results["machine"]
     lines = [
@@ -131,6 +169,8 @@ def markdown(results: dict[str, Any]) -> str:
         "fronts": _fronts,
         "paper": _paper,
         "growth": _growth,
+        "field": _field,
+        "startup": _startup,
         "agents": agents_markdown,
     }
     for name, make in makers.items():

@@ -21,11 +21,20 @@ def test_smoke_run_writes_results_and_every_answer_agrees(tmp_path: Path) -> Non
     problems = [p for s in latest["sections"].values() for p in s["problems"]]
     assert problems == []
     assert code == 0
-    assert set(latest["sections"]) == {"static", "fronts", "paper", "growth", "agents"}
+    assert set(latest["sections"]) == {
+        "static",
+        "fronts",
+        "paper",
+        "growth",
+        "field",
+        "startup",
+        "agents",
+    }
     for name in latest["sections"]:
         assert json.loads((tmp_path / f"{name}.json").read_text())["rows"]
     text = (tmp_path / "latest.md").read_text()
     assert "## Static queries" in text and "## Field growth" in text
+    assert "## Field with every rate different" in text and "## Start-up" in text
     paper = latest["sections"]["paper"]["rows"]
     assert {r["planner"] for r in paper} == {"adaptive", "exact_time", "exact_length"}
     assert all(r["collision_free"] for r in paper)
