@@ -244,6 +244,7 @@ class LoadReport:
     server_cpu_ms_per_plan: float | None
     client_cpu_percent: float
     workers: int | None
+    retried: int = 0  # requests sent again after the connection closed before any answer
 
 
 def _percentile(sorted_values: list[float], q: float) -> float:
@@ -251,6 +252,27 @@ def _percentile(sorted_values: list[float], q: float) -> float:
         return float("nan")
     index = min(len(sorted_values) - 1, max(0, round(q / 100 * (len(sorted_values) - 1))))
     return sorted_values[index]
+
+
+CLIENT_KEEPALIVE_S = 2.0
+"""httpx's pool expiry, below uvicorn's ``timeout_keep_alive`` (5 s): the client never reuses a
+connection the server may be closing at that moment (``benchmarks.keepalive`` shows the race)."""
+
+_CLOSED_UNANSWERED = (httpx.ReadError, httpx.RemoteProtocolError)
+
+
+async def _post_plan(http: httpx.AsyncClient, body: bytes, retried: list[int]) -> httpx.Response:
+    """POST /v1/plan; sent once more (and counted) if the connection closed before any answer.
+
+    Planning has no side effects, so sending the same body again is safe; a second failure
+    is an error like any other.
+    """
+    headers = {"content-type": "application/json"}
+    try:
+        return await http.post("/v1/plan", content=body, headers=headers)
+    except _CLOSED_UNANSWERED:
+        retried[0] += 1
+        return await http.post("/v1/plan", content=body, headers=headers)
 
 
 async def _client(
@@ -261,6 +283,7 @@ async def _client(
     budget: list[int],
     latencies: dict[str, list[float]],
     errors: list[str],
+    retried: list[int],
 ) -> None:
     i = offset
     while time.monotonic() < stop_at and budget[0] > 0:
@@ -269,9 +292,7 @@ async def _client(
         i += 1
         began = time.perf_counter()
         try:
-            response = await http.post(
-                "/v1/plan", content=body, headers={"content-type": "application/json"}
-            )
+            response = await _post_plan(http, body, retried)
             elapsed = (time.perf_counter() - began) * 1000
             if response.status_code != 200:
                 errors.append(f"{name}: HTTP {response.status_code} {response.text[:200]}")
@@ -289,13 +310,18 @@ async def _client(
 
 async def _load(
     url: str, bodies: dict[str, bytes], clients: int, duration_s: float, max_requests: int
-) -> tuple[dict[str, list[float]], list[str], float]:
-    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+) -> tuple[dict[str, list[float]], list[str], float, int]:
+    limits = httpx.Limits(
+        max_connections=clients,
+        max_keepalive_connections=clients,
+        keepalive_expiry=CLIENT_KEEPALIVE_S,
+    )
     timeout = httpx.Timeout(60.0)
     latencies: dict[str, list[float]] = {name: [] for name in bodies}
     errors: list[str] = []
     items = list(bodies.items())
     budget = [max_requests]
+    retried = [0]
     async with httpx.AsyncClient(base_url=url, limits=limits, timeout=timeout) as http:
         # One untimed request per scenario, so connection set-up is not in the figures.
         for _, body in items:
@@ -303,10 +329,13 @@ async def _load(
         began = time.monotonic()
         stop_at = began + duration_s
         await asyncio.gather(
-            *(_client(http, items, k, stop_at, budget, latencies, errors) for k in range(clients))
+            *(
+                _client(http, items, k, stop_at, budget, latencies, errors, retried)
+                for k in range(clients)
+            )
         )
         elapsed = time.monotonic() - began
-    return latencies, errors, elapsed
+    return latencies, errors, elapsed, retried[0]
 
 
 def run_load(
@@ -325,7 +354,7 @@ def run_load(
     sampler = MemorySampler(server_pid) if server_pid else None
     server_cpu_before = cpu_tree(server_pid) if server_pid else 0.0
     with sampler or contextlib.nullcontext():
-        latencies, errors, elapsed = asyncio.run(
+        latencies, errors, elapsed, retried = asyncio.run(
             _load(url, bodies, clients, duration_s, max_requests)
         )
     server_cpu = cpu_tree(server_pid) - server_cpu_before if server_pid else None
@@ -357,6 +386,7 @@ def run_load(
         ),
         client_cpu_percent=round(100 * cpu_s / elapsed, 1),
         workers=workers,
+        retried=retried,
     )
 
 
