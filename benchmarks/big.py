@@ -98,11 +98,53 @@ def run_planner(path: Path, planner: str) -> dict[str, Any]:
     return report
 
 
+def run_service(path: Path, planner: str) -> dict[str, Any]:
+    """The same scenario as one ``POST /v1/plan`` to ``caplan serve`` with raised limits."""
+    import time
+
+    import httpx
+
+    from benchmarks.load import MemorySampler, Server
+
+    body = path.read_bytes()
+    data = json.loads(body)
+    data["planner"] = {"name": planner}
+    body = json.dumps(data).encode()
+    cells = len(data["grid"]["walls"]) ** 2
+    env = {
+        "CAPLAN_MAX_CELLS": str(cells),
+        "CAPLAN_MAX_BODY_BYTES": str(2 * len(body)),
+        "CAPLAN_PLAN_TIMEOUT_S": "3600",
+    }
+    with Server(workers=1, env=env) as server, MemorySampler(server.pid) as memory:
+        began = time.perf_counter()
+        response = httpx.post(
+            f"{server.url}/v1/plan",
+            content=body,
+            headers={"content-type": "application/json"},
+            timeout=3600,
+        )
+        wall = time.perf_counter() - began
+    answer = response.json() if response.status_code == 200 else {}
+    return {
+        "planner": planner,
+        "via": "service",
+        "http_status": response.status_code,
+        "status": answer.get("status"),
+        "arrival": answer.get("arrival_time"),
+        "wall_s": round(wall, 2),
+        "server_peak_mb": round(memory.peak / 2**20, 1),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.big", description=__doc__)
     parser.add_argument("--side", type=int, default=4096)
     parser.add_argument("--planners", default=",".join(PLANNERS))
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument(
+        "--service", action="store_true", help="through caplan serve (one request) instead"
+    )
     args = parser.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -110,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         path.write_text(json.dumps(scenario(args.side)))
         size_mb = path.stat().st_size / 2**20
         for planner in args.planners.split(","):
-            row = run_planner(path, planner.strip())
+            run_one = run_service if args.service else run_planner
+            row = run_one(path, planner.strip())
             print(json.dumps(row), flush=True)
             rows.append(row)
     report = {"side": args.side, "scenario_mb": round(size_mb, 1), "rows": rows}

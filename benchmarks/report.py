@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from benchmarks.agents import markdown as agents_markdown
@@ -152,6 +153,77 @@ def _startup(res: dict[str, Any]) -> list[str]:
     return out
 
 
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "**not met**"
+
+
+def _static_target(res: dict[str, Any]) -> str | None:
+    ratios = {r["map"]: r["ratio"].get("w9_astar") for r in res["rows"]}
+    known = {m: v for m, v in ratios.items() if v is not None}
+    if not known:
+        return None
+    short = sorted((v, m) for m, v in known.items() if v > 0.5)
+    worst = ", ".join(f"{m} {_x(v)}" for v, m in short) or "none"
+    return (
+        f"| static >= 2x faster than w9 AStar on every map | {_verdict(not short)}: "
+        f"{len(known) - len(short)} of {len(known)} maps; short of 2x: {worst} |"
+    )
+
+
+def _fronts_target(res: dict[str, Any]) -> str | None:
+    ratios = [r["ratio_end_to_end"] for r in res["rows"] if r.get("ratio_end_to_end")]
+    if not ratios:
+        return None
+    speedups = [1 / r for r in ratios]
+    geo = math.exp(sum(math.log(v) for v in speedups) / len(speedups))
+    slowest = min(speedups)
+    return (
+        f"| exact_time >= 20x w9 SpaceTimeAStar (geo-mean), no case slower "
+        f"| {_verdict(geo >= 20 and slowest >= 1)}: geo-mean {geo:.1f}x, "
+        f"slowest case {slowest:.2f}x |"
+    )
+
+
+def _field_target(res: dict[str, Any]) -> str | None:
+    rows = [r for r in res["rows"] if r["distinct_rates"]]
+    if not rows or rows[0]["grid"] != 1000:
+        return None
+    bound = {100: 50.0, 1000: 200.0}
+    parts = [f"{r['obstacles']} obstacles {_ms(r['build_ms'])} ms" for r in rows]
+    ok = all(r["build_ms"] <= bound.get(r["obstacles"], math.inf) for r in rows)
+    target = "field 1000², every rate different: <= 50 / 200 ms"
+    return f"| {target} | {_verdict(ok)}: {', '.join(parts)} |"
+
+
+def _startup_target(res: dict[str, Any]) -> str | None:
+    row = res["rows"][0]
+    wall = row["wall_s"]["median"]
+    return (
+        f"| `caplan plan` fig. 3 <= {row['target_s']} s wall, warm caches "
+        f"| {_verdict(wall <= row['target_s'])}: median {wall:.2f} s wall, "
+        f"{row['cpu_s']['median']:.2f} s CPU (shared machine: see its load) |"
+    )
+
+
+def _targets(results: dict[str, Any]) -> list[str]:
+    makers = {
+        "static": _static_target,
+        "fronts": _fronts_target,
+        "field": _field_target,
+        "startup": _startup_target,
+    }
+    rows = [
+        line
+        for name, make in makers.items()
+        if name in results["sections"]
+        for line in [make(results["sections"][name])]
+        if line is not None
+    ]
+    if not rows:
+        return []
+    return ["## Targets (issue 16)", "", "| target | this run |", "|---|---|", *rows, ""]
+
+
 def markdown(results: dict[str, Any]) -> str:
     info = results["machine"]
     lines = [
@@ -163,6 +235,7 @@ def markdown(results: dict[str, Any]) -> str:
         "",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in info["versions"].items() if v) + ".",
         "",
+        *_targets(results),
     ]
     makers = {
         "static": _static,

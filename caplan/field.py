@@ -178,10 +178,28 @@ def _legacy_occupancy(obstacle: ObstacleModel, walls: BoolGrid) -> IntArray:
 _SPREAD_MAX_OFFSETS = 48
 
 
+_SHAPES: dict[int, tuple[IntArray, bytes, frozenset[tuple[int, int]]]] = {}
+
+
+def _shape(offsets: IntArray) -> tuple[bytes, frozenset[tuple[int, int]]]:
+    """The offsets as a key (rows sorted: another order is the same neighbourhood) and as a set.
+
+    Obstacles of one neighbourhood share one offsets array (the world builds each spec once),
+    so this is computed once per neighbourhood, not once per obstacle (500 fronts: ~2 ms).
+    """
+    known = _SHAPES.get(id(offsets))
+    if known is not None and known[0] is offsets:
+        return known[1], known[2]
+    key = offsets[np.lexsort((offsets[:, 1], offsets[:, 0]))].tobytes()
+    cells = frozenset((int(dx), int(dy)) for dx, dy in offsets.tolist())
+    if len(_SHAPES) > 256:
+        _SHAPES.clear()
+    _SHAPES[id(offsets)] = (offsets, key, cells)
+    return key, cells
+
+
 def _group_key(obstacle: ObstacleModel) -> tuple[object, ...]:
-    offsets = obstacle.offsets
-    # Offsets in another order are the same neighbourhood; sorting rows makes them one key.
-    shape = offsets[np.lexsort((offsets[:, 1], offsets[:, 0]))].tobytes()
+    shape, _ = _shape(obstacle.offsets)
     # With an extent the hop count must be from the obstacle's own seed: equal keys only.
     when = None if obstacle.max_extent is None else obstacle.appears_at
     return (shape, obstacle.through_walls, obstacle.rate, obstacle.max_extent, when)
@@ -256,7 +274,7 @@ def _front_ready(obstacle: ObstacleModel, height: int, width: int) -> bool:
     is the Chebyshev / Manhattan distance, and its times fit in int64 with room to spare."""
     if not (obstacle.through_walls and obstacle.max_extent is None and len(obstacle.seed) == 1):
         return False
-    shape = frozenset(map(tuple, obstacle.offsets.tolist()))
+    _, shape = _shape(obstacle.offsets)
     if shape not in (UNIT_MOORE, _UNIT_VON_NEUMANN):
         return False
     p, q = obstacle.rate.numerator, obstacle.rate.denominator
@@ -295,9 +313,7 @@ def _add_fronts(
     (``caplan.kernels.front_tiles``); ``tile`` and ``table`` are for the tests."""
     xs = np.array([int(o.seed[0, 0]) for o in fronts], dtype=np.int64)
     ys = np.array([int(o.seed[0, 1]) for o in fronts], dtype=np.int64)
-    diagonal = np.array(
-        [frozenset(map(tuple, o.offsets.tolist())) == UNIT_MOORE for o in fronts], dtype=np.bool_
-    )
+    diagonal = np.array([_shape(o.offsets)[1] == UNIT_MOORE for o in fronts], dtype=np.bool_)
     appears = np.array([o.appears_at for o in fronts], dtype=np.int64)
     p = np.array([o.rate.numerator for o in fronts], dtype=np.int64)
     q = np.array([o.rate.denominator for o in fronts], dtype=np.int64)

@@ -156,6 +156,21 @@ class HeuristicPlugin(Plugin):
         return float(np.max(est / costs)) if len(costs) else 0.0
 
 
+def _ring_reach(offsets: IntArray) -> float:
+    """The longest offset (Euclidean); obstacles of one neighbourhood share one offsets array."""
+    known = _REACH.get(id(offsets))
+    if known is not None and known[0] is offsets:
+        return known[1]
+    reach = float(np.max(np.hypot(offsets[:, 0], offsets[:, 1])))
+    if len(_REACH) > 256:
+        _REACH.clear()
+    _REACH[id(offsets)] = (offsets, reach)
+    return reach
+
+
+_REACH: dict[int, tuple[IntArray, float]] = {}
+
+
 @dataclass(frozen=True, slots=True)
 class ObstacleView:
     """What a step policy knows of one obstacle."""
@@ -171,13 +186,16 @@ class ObstacleView:
     ring_reach: float = field(init=False)
 
     def __post_init__(self) -> None:
-        seed = self.seed.astype(np.float64)
-        cx, cy = float(seed[:, 0].mean()), float(seed[:, 1].mean())
+        if len(self.seed) == 1:  # the common single-cell seed, without array reductions
+            cx, cy = float(self.seed[0, 0]), float(self.seed[0, 1])
+            radius = 0.0
+        else:
+            seed = self.seed.astype(np.float64)
+            cx, cy = float(seed[:, 0].mean()), float(seed[:, 1].mean())
+            radius = float(np.max(np.hypot(seed[:, 0] - cx, seed[:, 1] - cy)))
         object.__setattr__(self, "centroid", (cx, cy))
-        radius = float(np.max(np.hypot(seed[:, 0] - cx, seed[:, 1] - cy)))
         object.__setattr__(self, "seed_radius", radius)
-        reach = float(np.max(np.hypot(self.offsets[:, 0], self.offsets[:, 1])))
-        object.__setattr__(self, "ring_reach", reach)
+        object.__setattr__(self, "ring_reach", _ring_reach(self.offsets))
 
     def rings(self, t: int) -> int:
         """Neighbourhood steps grown by time ``t`` (``-1`` before it appears)."""

@@ -8,6 +8,7 @@ grid is known; they raise ``ScenarioError`` naming the field the same way.
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 from typing import Annotated, Any, Literal
@@ -222,6 +223,7 @@ def check_time(at: object, field: str = "at") -> int:
     return at
 
 
+@functools.lru_cache(maxsize=4096)  # Fraction from text is ~10 us; a plan has many obstacles
 def rate_fraction(rate: float) -> Fraction:
     """The rate as the exact decimal it was written as (``0.1`` is 1/10, not a binary float)."""
     if not math.isfinite(rate) or rate <= 0:

@@ -447,7 +447,12 @@ class _Neighborhoods:
         self._built: dict[str, tuple[NeighborhoodPlugin, IntArray]] = {}
 
     def get(self, spec: PluginSpec, where: str) -> tuple[NeighborhoodPlugin, IntArray]:
-        key = json.dumps([spec.name, spec.params], sort_keys=True, default=str)
+        # Most obstacles name a neighbourhood without parameters: no JSON per obstacle then.
+        key = (
+            spec.name
+            if not spec.params
+            else json.dumps([spec.name, spec.params], sort_keys=True, default=str)
+        )
         built = self._built.get(key)
         if built is None:
             hood = build_neighborhood(self.registry, spec, where)
