@@ -23,7 +23,7 @@ import numpy as np
 
 from benchmarks.harness import REPO, write_json
 
-__all__ = ["CHILD", "PLANNERS", "main", "run_planner", "scenario"]
+__all__ = ["CHILD", "PLANNERS", "main", "run_planner", "run_service", "scenario"]
 
 PLANNERS = ("adaptive", "exact_time", "exact_length", "max_margin")
 

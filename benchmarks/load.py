@@ -46,8 +46,11 @@ import httpx
 from benchmarks.harness import emit_report
 
 __all__ = [
+    "CLIENT_KEEPALIVE_S",
     "LoadReport",
+    "MemorySampler",
     "Server",
+    "cpu_tree",
     "free_port",
     "main",
     "paper_scenarios",

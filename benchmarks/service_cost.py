@@ -25,7 +25,7 @@ import httpx
 from benchmarks.harness import write_json
 from benchmarks.load import Server, cpu_tree, paper_scenarios
 
-__all__ = ["in_process", "main", "over_http"]
+__all__ = ["DEFAULT_DEPTH", "in_process", "main", "over_http"]
 
 DEFAULT_DEPTH = 32
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from benchmarks.harness import REPO, Config
 
-__all__ = ["COMMAND", "run", "run_once"]
+__all__ = ["COMMAND", "SCENARIO", "TARGET_S", "run", "run_once"]
 
 SCENARIO = "examples/paper-fig3-six-obstacles.json"
 COMMAND = (sys.executable, "-m", "caplan", "plan", SCENARIO)
