@@ -71,6 +71,12 @@ class Settings(BaseSettings):
     host: str = Field(default="127.0.0.1", description="default of caplan serve --host")
     port: int = Field(default=8000, ge=0, le=65535, description="default of caplan serve --port")
     workers: int = Field(default=1, ge=1, description="default of caplan serve --workers")
+    keep_alive_s: float = Field(
+        default=75.0,
+        gt=0,
+        description="how long an idle keep-alive connection stays open, s; longer than clients' "
+        "pool expiry, so a client never reuses a connection the server is closing",
+    )
 
     def limits(self) -> InputLimits:
         """The library's limits with every field taken from the setting of the same name."""

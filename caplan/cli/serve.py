@@ -1,6 +1,7 @@
 """``caplan serve [--host 127.0.0.1] [--port 8000] [--workers N]``: the HTTP service (uvicorn).
 
-Defaults come from ``CAPLAN_HOST``, ``CAPLAN_PORT`` and ``CAPLAN_WORKERS``; every other setting
+Defaults come from ``CAPLAN_HOST``, ``CAPLAN_PORT`` and ``CAPLAN_WORKERS`` (and the idle
+keep-alive from ``CAPLAN_KEEP_ALIVE_S``); every other setting
 (limits, deadline, plugins) is read from the environment by each worker (README, HTTP service).
 """
 
@@ -70,5 +71,8 @@ def run(args: argparse.Namespace) -> int:
         log_level=args.log_level,
         access_log=False,
         timeout_graceful_shutdown=10,
+        # Above every common client pool expiry (httpx 5 s, browsers up to 60 s): at uvicorn's
+        # default (5 s) an idle connection closed as a client reuses it loses that request.
+        timeout_keep_alive=settings.keep_alive_s,
     )
     return 0

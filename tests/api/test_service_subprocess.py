@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -78,3 +80,36 @@ def test_a_bad_setting_is_one_clear_line() -> None:
     )
     assert done.returncode == 2
     assert "CAPLAN_WORKERS" in done.stderr and "Traceback" not in done.stderr
+
+
+def _get_healthz(sock: socket.socket) -> bytes:
+    """One whole response (head and a Content-Length body), or what came before the close."""
+    sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: caplan\r\n\r\n")
+    data = b""
+    while b"\r\n\r\n" not in data:
+        chunk = sock.recv(65536)
+        if not chunk:
+            return data
+        data += chunk
+    head, body = data.split(b"\r\n\r\n", 1)
+    length = next(
+        int(line.split(b":", 1)[1])
+        for line in head.lower().split(b"\r\n")
+        if line.startswith(b"content-length:")
+    )
+    while len(body) < length:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        body += chunk
+    return head + b"\r\n\r\n" + body
+
+
+def test_an_idle_connection_outlives_the_client_pool_expiry(server: str) -> None:
+    """httpx drops pooled connections after 5 s idle; at uvicorn's default keep-alive (also 5 s)
+    the server closed them at the same moment and a request sent on one was lost (#16)."""
+    host, port = server.removeprefix("http://").split(":")
+    with socket.create_connection((host, int(port)), timeout=10) as sock:
+        assert _get_healthz(sock).startswith(b"HTTP/1.1 200")
+        time.sleep(6.0)  # past both 5 s defaults
+        assert _get_healthz(sock).startswith(b"HTTP/1.1 200")
