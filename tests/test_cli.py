@@ -208,3 +208,18 @@ def test_plugins_lists_the_built_ins() -> None:
 def test_no_command_is_a_usage_error() -> None:
     proc = caplan_cmd()
     assert proc.returncode == 2 and "usage" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# -- limits ----------------------------------------------------------------------------------------
+
+
+def test_max_cells_lowers_and_raises_the_grid_limit(tmp_path: Path) -> None:
+    small = write(tmp_path / "small.json", SMALL)  # 18 cells
+    assert_one_line_error(caplan_cmd("plan", small, "--max-cells", "10"), "grid", "10")
+    assert_one_line_error(caplan_cmd("plan", small, "--max-cells", "0"), "--max-cells", "0")
+    big = {"grid": {"width": 2100, "height": 2000}, "start": [0, 0], "goal": [5, 5]}
+    path = write(tmp_path / "big.json", big)  # 4.2 M cells: over the library's 4 M default
+    assert_one_line_error(caplan_cmd("predict", path, "--at", "0"), "grid")
+    raised = caplan_cmd("predict", path, "--at", "0", "--max-cells", "5000000")
+    assert raised.returncode == 0, raised.stderr
+    assert len(json.loads(raised.stdout)["occupied"]) == 2000

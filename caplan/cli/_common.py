@@ -17,18 +17,21 @@ from typing import Any, cast
 
 from caplan.errors import ScenarioError
 from caplan.io.movingai import read_movingai_map
+from caplan.limits import InputLimits
 from caplan.multi.mapf import read_mapf_scen
 
 __all__ = [
     "HAZARD_UNITS",
     "HazardOptions",
     "add_hazard_arguments",
+    "add_limit_arguments",
     "add_map_arguments",
     "add_mapf_arguments",
     "emit_json",
     "emit_text",
     "hazard_options",
     "inline_hazards",
+    "input_limits",
     "read_json",
     "read_map",
     "read_scenario_args",
@@ -219,6 +222,26 @@ class HazardOptions:
     offset: tuple[int, int] | None
     step_seconds: float | None  # seconds per step, when the unit says so
     ensemble: bool = False  # the files are the members of one hazard (SPEC section 10)
+
+
+def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--max-cells",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"largest grid accepted, in cells (default {InputLimits.max_cells:,}); a big map "
+        "takes some 60-90 bytes of memory per cell",
+    )
+
+
+def input_limits(args: argparse.Namespace) -> InputLimits:
+    """The library's limits, with the ones the command line raised."""
+    if args.max_cells is None:
+        return InputLimits()
+    if args.max_cells < 1:
+        raise ScenarioError(f"--max-cells must be >= 1, got {args.max_cells}", field="max_cells")
+    return InputLimits(max_cells=args.max_cells)
 
 
 def add_map_arguments(parser: argparse.ArgumentParser) -> None:

@@ -13,10 +13,12 @@ from datetime import datetime
 
 from caplan.cli._common import (
     add_hazard_arguments,
+    add_limit_arguments,
     add_map_arguments,
     add_mapf_arguments,
     emit_json,
     emit_text,
+    input_limits,
     read_scenario_args,
 )
 from caplan.errors import ScenarioError
@@ -38,6 +40,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     add_map_arguments(parser)
     add_mapf_arguments(parser)
     add_hazard_arguments(parser)
+    add_limit_arguments(parser)
     parser.add_argument(
         "--format",
         choices=tuple(FORMATS),  # the formats caplan.io.exports writes, named there once
@@ -87,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     data, hazards = read_scenario_args(args)
     start = _start_time(args.start_time)
     scenario = load_scenario(data)
-    result = plan(scenario, planner=args.planner, timeout=args.timeout)
+    result = plan(scenario, planner=args.planner, timeout=args.timeout, limits=input_limits(args))
     if args.format == "json":
         emit_json(result.model_dump(mode="json"), args.output)
         return 0

@@ -6,8 +6,10 @@ import argparse
 
 from caplan.cli._common import (
     add_hazard_arguments,
+    add_limit_arguments,
     add_map_arguments,
     emit_json,
+    input_limits,
     read_scenario_args,
 )
 from caplan.core import predict
@@ -24,6 +26,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--at", type=int, required=True, help="the time step to predict")
     add_map_arguments(parser)
     add_hazard_arguments(parser)
+    add_limit_arguments(parser)
     parser.add_argument(
         "--probability",
         action="store_true",
@@ -36,10 +39,10 @@ def register(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     scenario, _ = read_scenario_args(args)
     if args.probability:
-        chance = predict(scenario, args.at, probability=True)
+        chance = predict(scenario, args.at, probability=True, limits=input_limits(args))
         rows = [[round(float(v), 6) for v in row] for row in chance]
         emit_json({"time": args.at, "probability": rows}, args.output)
         return 0
-    occupied = predict(scenario, args.at)
+    occupied = predict(scenario, args.at, limits=input_limits(args))
     emit_json({"time": args.at, "occupied": walls_rows(occupied)}, args.output)
     return 0

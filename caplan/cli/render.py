@@ -12,7 +12,13 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from caplan.cli._common import add_hazard_arguments, add_map_arguments, read_scenario_args
+from caplan.cli._common import (
+    add_hazard_arguments,
+    add_limit_arguments,
+    add_map_arguments,
+    input_limits,
+    read_scenario_args,
+)
 from caplan.errors import ScenarioError
 
 __all__ = ["FORMATS", "HELP", "NAME", "ProgressBar", "register", "run"]
@@ -60,6 +66,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     )
     add_map_arguments(parser)
     add_hazard_arguments(parser)
+    add_limit_arguments(parser)
     parser.add_argument("--timeout", type=float, default=None, help="planning deadline, seconds")
 
 
@@ -125,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
                 at=args.at,
                 name=name or Path(args.scenario).stem,
                 timeout=args.timeout,
+                limits=input_limits(args),
                 width_px=args.width or 800,
                 progress=bar,
             )
@@ -138,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
                 max_frames=args.frames,
                 name=name or Path(args.scenario).stem,
                 timeout=args.timeout,
+                limits=input_limits(args),
                 width_px=args.width or 640,
                 progress=bar,
             )
