@@ -59,12 +59,19 @@ class Route:
     result: Result
 
     @property
+    def trajectory(self) -> list[Cell]:
+        """The robot's trajectory; for a fleet (drawn in full by the agents' layer), the first
+        agent's."""
+        agents = self.result.agents
+        return self.result.trajectory or (agents[0].trajectory if agents else [])
+
+    @property
     def end_time(self) -> int:
-        return len(self.result.trajectory) - 1
+        return len(self.trajectory) - 1
 
     def position_at(self, t: int) -> Cell:
         """Where the robot stands at ``t`` (it stays at its last cell after the run ends)."""
-        traj = self.result.trajectory
+        traj = self.trajectory
         return traj[min(max(t, 0), len(traj) - 1)]
 
 
@@ -153,7 +160,7 @@ def build_scene(
         surprise_field = np.full(world.walls.shape, NEVER, dtype=np.int64)
         for arrival in world.arrivals:
             np.minimum(surprise_field, arrival.occupancy, out=surprise_field)
-    goals = [(0, model.robot_goal)] + [(g.at, g.goal) for g in world.goal_changes]
+    goals = [(0, world.goal)] + [(g.at, g.goal) for g in world.goal_changes]
     return Scene(
         name=name or model.name or "scenario",
         walls=world.walls,
@@ -161,7 +168,7 @@ def build_scene(
         surprise_field=surprise_field,
         obstacles=tuple(obstacles),
         has_hazards=world.hazard_field is not None,
-        start=model.robot_start,
+        start=world.start,
         goals=tuple(goals),
         routes=tuple(routes),
     )

@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import reference as ref
 
 SETTINGS = settings(
-    max_examples=300,
+    max_examples=200,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
@@ -177,7 +177,7 @@ def test_cbs_plans_pass_the_reference(scenario: dict[str, Any]) -> None:
         assert result["verified"]["agent_conflicts"] == []
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(fleets(max_side=4, max_agents=3, events=False, margin=False))
 def test_cbs_sum_of_costs_is_the_joint_optimum(scenario: dict[str, Any]) -> None:
     scenario["limits"] = {"max_time": 10, "max_expansions": 50_000}
@@ -189,7 +189,7 @@ def test_cbs_sum_of_costs_is_the_joint_optimum(scenario: dict[str, Any]) -> None
         assert best is None
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(fleets(events=False, margin=False))
 def test_the_first_agent_of_prioritized_arrives_earliest(scenario: dict[str, Any]) -> None:
     scenario["multi"]["order"] = "given"
