@@ -65,12 +65,19 @@ class Route:
     margins: tuple[int | None, ...] = ()
 
     @property
+    def trajectory(self) -> list[Cell]:
+        """The robot's trajectory; for a fleet (drawn in full by the agents' layer), the first
+        agent's."""
+        agents = self.result.agents
+        return self.result.trajectory or (agents[0].trajectory if agents else [])
+
+    @property
     def end_time(self) -> int:
-        return len(self.result.trajectory) - 1
+        return len(self.trajectory) - 1
 
     def position_at(self, t: int) -> Cell:
         """Where the robot stands at ``t`` (it stays at its last cell after the run ends)."""
-        traj = self.result.trajectory
+        traj = self.trajectory
         return traj[min(max(t, 0), len(traj) - 1)]
 
 
