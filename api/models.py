@@ -55,6 +55,11 @@ class PluginRow(BaseModel):
     distribution: str
     status: Literal["ok", "broken", "disabled"]
     error: str | None
+    agents: bool | None = Field(
+        default=None,
+        description="planners: true if it plans many agents (a scenario with agents), false if "
+        "one robot; null for other plugins and broken ones",
+    )
 
 
 class Health(BaseModel):

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 from pydantic import BaseModel, ValidationError
 
 from caplan.errors import BrokenPluginError, ScenarioError, UnknownPluginError, format_loc
-from caplan.plugin import API_VERSION, GROUPS, Plugin
+from caplan.plugin import API_VERSION, GROUPS, MultiPlannerPlugin, Plugin
 
 __all__ = [
     "BUILTIN_DISTRIBUTION",
@@ -79,8 +79,16 @@ class LoadedPlugin(NamedTuple):
             "distribution": self.entry.distribution,
             "status": self.status,
             "error": self.error,
+            "agents": self.plans_agents(),
         }
         return row
+
+    def plans_agents(self) -> bool | None:
+        """For a usable planner: whether it plans a fleet (``agents``) rather than one robot,
+        so a client can offer each kind where it fits; None for anything else."""
+        if self.cls is None or self.entry.group != "caplan.planners":
+            return None
+        return issubclass(self.cls, MultiPlannerPlugin)
 
 
 def short_group(group: str) -> str:

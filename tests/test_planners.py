@@ -33,6 +33,11 @@ def test_the_builtin_planners_are_registered_plugins() -> None:
     rows = {(r["group"], r["name"]): r for r in registry.describe()}
     for name in BUILTIN:
         assert rows[("caplan.planners", name)]["distribution"] == "caplan"
+    fleet = {name for (group, name), row in rows.items() if row["agents"]}
+    assert fleet == {"prioritized", "cbs"}
+    assert all(
+        row["agents"] is None for (group, _), row in rows.items() if group != "caplan.planners"
+    )
 
 
 @pytest.mark.parametrize("name", BUILTIN)

@@ -123,12 +123,19 @@ def test_planners_come_from_the_planners_group_when_listed(js: Page) -> None:
             const row = (name) => ({ group: 'caplan.planners', name, status: 'ok' });
             return [
                 plannerRows({}).map((r) => r.name),
-                plannerRows({ 'caplan.planners': [row('adaptive'), row('cbs')] })
+                plannerRows({ 'caplan.planners': [row('adaptive'), row('lookahead')] })
                     .map((r) => r.name),
+                plannerRows({
+                    'caplan.planners': [row('adaptive'), { ...row('cbs'), agents: true }],
+                }).map((r) => r.name),
             ];
         }"""
     )
-    assert names == [["adaptive", "exact_time", "exact_length"], ["adaptive", "cbs"]]
+    assert names == [
+        ["adaptive", "exact_time", "exact_length"],
+        ["adaptive", "lookahead"],
+        ["adaptive"],  # the playground edits one robot: fleet planners are not offered
+    ]
 
 
 def test_the_run_state_machine_refuses_what_a_state_does_not_take(js: Page) -> None:

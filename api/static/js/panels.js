@@ -12,10 +12,11 @@ export function groupPlugins(rows) {
   return groups;
 }
 
-/** Planner rows: the caplan.planners group when the service has it, else the three built-ins. */
+/** Planner rows: the caplan.planners group when the service has it, else the three built-ins.
+ * The playground edits one robot, so planners for many agents (`agents: true`) are left out. */
 export function plannerRows(groups) {
-  const listed = groups["caplan.planners"];
-  if (listed && listed.length) return listed;
+  const listed = (groups["caplan.planners"] || []).filter((row) => row.agents !== true);
+  if (listed.length) return listed;
   return FALLBACK_PLANNERS.map((name) => ({ name, status: "ok", parameters: null, description: null }));
 }
 
