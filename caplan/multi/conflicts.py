@@ -12,8 +12,11 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
 
 __all__ = ["Conflict", "Track", "find_conflicts", "pair_conflicts"]
 
@@ -70,9 +73,72 @@ def pair_conflicts(a: int, ta: Track[C], b: int, tb: Track[C]) -> list[Conflict[
 
 
 def find_conflicts(tracks: Sequence[Track[C]]) -> list[Conflict[C]]:
-    """Every conflict among the tracks, ordered by time then agents: one sweep over time."""
+    """Every conflict among the tracks, ordered by time then agents.
+
+    Conflicts are between pairs, so only the agents that share a (cell, time) or a move with
+    another need the exact sweep; on integer cells a vectorised pass finds those first.
+    """
     if not tracks:
         return []
+    suspects = _suspects(tracks)
+    if suspects is None:
+        return _sweep(tracks)
+    if not suspects:
+        return []
+    found = _sweep([tracks[i] for i in suspects])
+    out = [replace(k, agents=(suspects[k.agents[0]], suspects[k.agents[1]])) for k in found]
+    out.sort(key=lambda k: (k.time, k.agents, k.edge is not None))
+    return out
+
+
+def _suspects(tracks: Sequence[Track[C]]) -> list[int] | None:
+    """The agents that may be in a conflict, ascending; None when cells are not integers."""
+    first = min(tr.start_time for tr in tracks)
+    last = max(tr.end_time for tr in tracks)
+    cells: list[npt.NDArray[np.int64]] = []
+    for tr in tracks:
+        arr = np.asarray(tr.cells)
+        if arr.ndim != 1 or arr.dtype.kind not in "iu" or (arr.size and arr.min() < 0):
+            return None
+        cells.append(arr.astype(np.int64))
+    top = 1 + max((int(a.max()) for a in cells if a.size), default=0)
+    span = last - first + 2
+    if span * top * top >= 2**62:
+        return None
+    vkeys, vown, ekeys, eown = [], [], [], []
+    for i, (tr, arr) in enumerate(zip(tracks, cells, strict=True)):
+        if not arr.size:
+            continue
+        if tr.stays and tr.end_time < last:  # it stands on its last cell until the end
+            arr = np.concatenate([arr, np.full(last - tr.end_time, arr[-1], dtype=np.int64)])
+        times = tr.start_time - first + np.arange(arr.shape[0], dtype=np.int64)
+        vkeys.append(times * top + arr)
+        vown.append(np.full(arr.shape[0], i, dtype=np.int64))
+        moved = np.flatnonzero(arr[1:] != arr[:-1])
+        lo = np.minimum(arr[moved], arr[moved + 1])
+        hi = np.maximum(arr[moved], arr[moved + 1])
+        ekeys.append((times[moved] * top + lo) * top + hi)
+        eown.append(np.full(moved.shape[0], i, dtype=np.int64))
+    if not vkeys:
+        return []
+    hit = _shared(np.concatenate(vkeys), np.concatenate(vown))
+    hit |= _shared(np.concatenate(ekeys), np.concatenate(eown))
+    return sorted(hit)
+
+
+def _shared(keys: npt.NDArray[np.int64], owners: npt.NDArray[np.int64]) -> set[int]:
+    """Owners of keys that occur more than once."""
+    order = np.argsort(keys, kind="stable")
+    k = keys[order]
+    same = np.flatnonzero(k[1:] == k[:-1])
+    if not same.size:
+        return set()
+    o = owners[order]
+    return set(o[same].tolist()) | set(o[same + 1].tolist())
+
+
+def _sweep(tracks: Sequence[Track[C]]) -> list[Conflict[C]]:
+    """Every conflict among the tracks, ordered by time then agents: one sweep over time."""
     first = min(tr.start_time for tr in tracks)
     last = max(tr.end_time for tr in tracks)  # after every end nothing moves
     out: list[Conflict[C]] = []

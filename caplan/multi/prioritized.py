@@ -13,7 +13,7 @@ from typing import Literal
 
 from caplan.multi.problem import AgentPlan, MultiOutcome, MultiProblem, outcome_of
 from caplan.multi.reservations import INF
-from caplan.multi.sipp import sipp
+from caplan.multi.sipp import Workspace, sipp
 
 __all__ = ["Order", "planning_order", "prioritized"]
 
@@ -25,7 +25,7 @@ def planning_order(problem: MultiProblem, order: Order) -> list[int]:
     agents = list(range(len(problem.starts)))
     if order == "given":
         return agents
-    far = [problem.heuristic(i)[problem.starts[i]] for i in agents]
+    far = [int(problem.heuristic_array(i)[problem.starts[i]]) for i in agents]
     return sorted(agents, key=lambda i: (-min(far[i], INF), i))
 
 
@@ -41,6 +41,7 @@ def prioritized(
     plans: list[AgentPlan | None] = [None] * len(problem.starts)
     expanded = 0
     cut = False
+    workspace = Workspace()
     for i in planning_order(problem, order):
         start = problem.starts[i]
         if cut:
@@ -55,9 +56,10 @@ def prioritized(
             stay=problem.stay,
             t0=problem.t0,
             max_time=problem.max_time,
-            heuristic=problem.heuristic(i),
+            heuristic=problem.heuristic_array(i),
             deadline=deadline,
             max_expansions=budget,
+            workspace=workspace,
         )
         expanded += found.expanded
         if found.cut:

@@ -56,6 +56,10 @@ class MultiProblem:
     def heuristic(self, agent: int) -> list[int]:
         return self.space.distances(self.goals[agent], self.t0)
 
+    def heuristic_array(self, agent: int) -> IntArray:
+        """``heuristic`` as a read-only numpy array (the compiled searches' form)."""
+        return self.space.distance_array(self.goals[agent], self.t0)
+
 
 @dataclass(frozen=True)
 class AgentPlan:

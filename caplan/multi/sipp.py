@@ -23,12 +23,19 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from caplan.multi.reservations import INF, Reservations
+import numpy as np
+import numpy.typing as npt
+
+from caplan._jit import JIT_ENABLED
+from caplan.multi import _sipp_jit as jit
+from caplan.multi.reservations import INF, TIME_SPAN, Reservations
 from caplan.multi.space import Space
 
-__all__ = ["SippResult", "sipp"]
+__all__ = ["SippResult", "Workspace", "sipp", "sipp_reference"]
 
-_CLOCK_EVERY = 512  # expansions between deadline checks
+Workspace = jit.Workspace
+_CLOCK_EVERY = 512  # expansions between deadline checks (pure Python)
+_PAUSE_EVERY = 8192  # expansions between deadline checks (compiled)
 
 
 @dataclass(frozen=True)
@@ -48,15 +55,75 @@ def sipp(
     stay: bool,
     t0: int = 0,
     max_time: int = 10_000,
-    heuristic: Sequence[int] | None = None,
+    heuristic: Sequence[int] | npt.NDArray[np.int64] | None = None,
     deadline: float | None = None,
     max_expansions: int | None = None,
+    workspace: jit.Workspace | None = None,
 ) -> SippResult:
     """The earliest arrival from ``start`` (at ``t0``) on any of ``goals``; ``path=None`` if none.
 
     ``heuristic`` is a consistent lower bound on the steps left per flat cell (default
-    ``space.distances(goals, t0)``); arrivals never pass ``max_time``.
+    ``space.distances(goals, t0)``); arrivals never pass ``max_time``. Runs compiled
+    (``caplan.multi._sipp_jit``) unless numba is off or a time is too large to pack; then
+    ``sipp_reference``, the same search in Python, which gives the same answer.
+    ``workspace``: arrays to reuse from one search to the next (one per thread).
     """
+    table = reservations.packed(space.occ.shape[0]) if JIT_ENABLED else None
+    if table is None or not 0 <= t0 < TIME_SPAN or max_time >= TIME_SPAN - 2:
+        h_list = None if heuristic is None else [int(v) for v in heuristic]
+        return sipp_reference(
+            space,
+            start,
+            goals,
+            reservations,
+            stay=stay,
+            t0=t0,
+            max_time=max_time,
+            heuristic=h_list,
+            deadline=deadline,
+            max_expansions=max_expansions,
+        )
+    if heuristic is None:
+        h = space.distance_array(goals, t0)
+    else:
+        h = np.asarray(heuristic, dtype=np.int64)
+    ws = workspace if workspace is not None else jit.Workspace()
+    ws.begin(table.vertex.shape[0] + space.occ.shape[0])
+    arrays = jit.space_arrays(space)
+    targets = np.unique(np.asarray(goals, dtype=np.int64))
+    budget = -1 if max_expansions is None else max_expansions
+    pause = _PAUSE_EVERY if deadline is not None else INF
+    fresh = True
+    while True:
+        code = jit.run_search(
+            ws, arrays, h, targets, table, start, t0, max_time, stay, budget, pause, fresh
+        )
+        if code != jit.PAUSED:
+            break
+        if deadline is not None and time.monotonic() > deadline:
+            return SippResult(None, None, ws.expanded, True)
+        fresh = False
+        pause += _PAUSE_EVERY
+    if code == jit.FOUND:
+        path = jit.trace_path(ws)
+        return SippResult(path, t0 + len(path) - 1, ws.expanded, False)
+    return SippResult(None, None, ws.expanded, ws.cut)
+
+
+def sipp_reference(
+    space: Space,
+    start: int,
+    goals: Sequence[int],
+    reservations: Reservations,
+    *,
+    stay: bool,
+    t0: int = 0,
+    max_time: int = 10_000,
+    heuristic: Sequence[int] | None = None,
+    deadline: float | None = None,
+    max_expansions: int | None = None,
+) -> SippResult:
+    """``sipp`` in pure Python: the compiled search's twin, and its stand-in without numba."""
     occ = space.occ_list
     h = heuristic if heuristic is not None else space.distances(goals, t0)
     goal_set = set(goals)

@@ -26,6 +26,8 @@ Cell = tuple[int, int]
 IntArray = npt.NDArray[np.int64]
 
 _NEVER = int(NEVER)
+_CACHE_BYTES = 256 * 2**20  # distance arrays kept per space
+_LIST_CACHE = 64  # distance lists kept per space (the pure-Python searches' form)
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,10 @@ class Space:
     side_b: list[int]
     check: list[bool]  # the move is a unit diagonal checked for corner cutting
     moves: Moves
-    _goal_cache: dict[tuple[int, tuple[int, ...]], list[int]] = field(
+    _goal_cache: dict[tuple[int, tuple[int, ...]], IntArray] = field(
+        default_factory=dict, compare=False, repr=False
+    )
+    _list_cache: dict[tuple[int, tuple[int, ...]], list[int]] = field(
         default_factory=dict, compare=False, repr=False
     )
 
@@ -76,24 +81,39 @@ class Space:
         keeps the count a lower bound on the remaining steps: an admissible, consistent
         heuristic for earliest arrival. Unreachable cells get ``NEVER``.
         """
-        key = (t0, tuple(sorted(set(goals))))
+        key = _goal_key(goals, t0)
+        known = self._list_cache.get(key)
+        if known is None:
+            known = self.distance_array(goals, t0).tolist()
+            if len(self._list_cache) >= _LIST_CACHE:
+                self._list_cache.pop(next(iter(self._list_cache)))
+            self._list_cache[key] = known
+        return known
+
+    def distance_array(self, goals: Sequence[int], t0: int) -> IntArray:
+        """``distances`` as a read-only numpy array (what the compiled searches take)."""
+        key = _goal_key(goals, t0)
         known = self._goal_cache.get(key)
         if known is None:
-            targets = np.asarray(key[1], dtype=np.int64)
-            dist = _reverse_bfs(
+            known = _reverse_bfs(
                 self.occ,
-                targets,
+                np.asarray(key[1], dtype=np.int64),
                 t0,
                 np.asarray(self.steps, dtype=np.int64),
                 np.asarray(self.side_a, dtype=np.int64),
                 np.asarray(self.side_b, dtype=np.int64),
                 np.asarray(self.check, dtype=np.bool_),
             )
-            known = dist.tolist()
-            if len(self._goal_cache) > 4096:
-                self._goal_cache.clear()
+            known.flags.writeable = False
+            # bounded in bytes: one array per goal set, and big maps hold hundreds of agents
+            while self._goal_cache and (len(self._goal_cache) + 1) * known.nbytes > _CACHE_BYTES:
+                self._goal_cache.pop(next(iter(self._goal_cache)))
             self._goal_cache[key] = known
         return known
+
+
+def _goal_key(goals: Sequence[int], t0: int) -> tuple[int, tuple[int, ...]]:
+    return (t0, tuple(sorted({int(g) for g in goals})))
 
 
 def make_space(field: IntArray, moves: Moves) -> Space:
