@@ -10,12 +10,20 @@ agents of the arrival time (w9: ``len(path) - 1``). Paths are bounded by the sam
 (``MAX_LENGTH``: caplan's ``max_time``, w9's ``max_length``) and every solver gets the same
 wall-clock limit. Every answer, the peers' included, is checked here for conflicts and for the
 agents' own starts and goals; an optimal solver's sum of costs must match caplan ``cbs``.
+
+Each caplan solve starts from the grid and the agents (``make_problem`` and every heuristic
+included, nothing cached from an earlier solver); the compiled kernels are loaded once before
+the first timing, as w9's extension module is. A solver that failed on a map at some k is not
+run on that map at larger k (shown as such in the table): it keeps the full grid within an
+hour on a shared machine.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -105,11 +113,20 @@ def _cost(paths: list[list[Cell]]) -> int:
     return total
 
 
-def _caplan(problem: MultiProblem, solver: str) -> Callable[[], list[list[Cell]] | None]:
-    space = problem.space
+def _problem(walls: np.ndarray, starts: list[Cell], goals: list[Cell]) -> MultiProblem:
+    field = np.where(walls, 0, NEVER).astype(np.int64)
+    return make_problem(
+        field, _moves4(), starts, [[g] for g in goals], at_goal="stay", max_time=MAX_LENGTH
+    )
 
+
+def _caplan(
+    walls: np.ndarray, starts: list[Cell], goals: list[Cell], solver: str
+) -> Callable[[], list[list[Cell]] | None]:
     def once() -> list[list[Cell]] | None:
         deadline = time.monotonic() + LIMIT_S
+        problem = _problem(walls, starts, goals)
+        space = problem.space
         if solver in CBS_OPTIONS:
             out = cbs(problem, deadline=deadline, options=CBS_OPTIONS[solver])
         else:
@@ -161,20 +178,27 @@ def _measure(fn: Callable[[], list[list[Cell]] | None]) -> tuple[list[list[Cell]
     return paths, (time.perf_counter() - began) * 1000.0
 
 
-def _row(name: str, k: int, peers: bool, problems: list[str]) -> dict[str, Any]:
+def _row(
+    name: str, k: int, peers: bool, problems: list[str], failed: dict[str, int]
+) -> dict[str, Any]:
+    """One (map, k); ``failed``: solver -> the k it failed at on this map (updated here)."""
     walls, starts, goals = _instance(name, k)
-    field = np.where(walls, 0, NEVER).astype(np.int64)
-    problem = make_problem(
-        field, _moves4(), starts, [[g] for g in goals], at_goal="stay", max_time=MAX_LENGTH
-    )
     row: dict[str, Any] = {"map": name, "agents": k, "solvers": {}}
     for solver in SOLVERS:
+        if solver.startswith("w9") and not peers:
+            continue
+        if solver in failed:
+            row["solvers"][solver] = {
+                "ms": None,
+                "solved": False,
+                "sum_of_costs": None,
+                "skipped_after": failed[solver],
+            }
+            continue
         if solver.startswith("w9"):
-            if not peers:
-                continue
             fn = _w9(walls, starts, goals, solver)
         else:
-            fn = _caplan(problem, solver)
+            fn = _caplan(walls, starts, goals, solver)
         paths, ms = _measure(fn)
         entry: dict[str, Any] = {"ms": ms, "solved": False, "sum_of_costs": None}
         if paths is not None and ms <= LIMIT_S * 1000.0:
@@ -185,6 +209,8 @@ def _row(name: str, k: int, peers: bool, problems: list[str]) -> dict[str, Any]:
                 entry["invalid"] = why
                 if not solver.startswith("w9"):
                     problems.append(f"agents {name} k={k} {solver}: {why}")
+        if not entry["solved"]:
+            failed[solver] = k
         row["solvers"][solver] = entry
     ours = row["solvers"]["cbs"]
     for solver in OPTIMAL - {"cbs"}:
@@ -195,17 +221,14 @@ def _row(name: str, k: int, peers: bool, problems: list[str]) -> dict[str, Any]:
                 f"agents {name} k={k}: {solver} sum of costs {theirs['sum_of_costs']} "
                 f"!= caplan cbs {ours['sum_of_costs']}"
             )
+    print(json.dumps(row), file=sys.stderr, flush=True)  # progress, and a record if cut short
     return row
 
 
 def _warehouse_500(problems: list[str]) -> dict[str, Any]:
     walls, starts, goals = _instance("warehouse-10-20-10-2-1", 500)
-    field = np.where(walls, 0, NEVER).astype(np.int64)
-    problem = make_problem(
-        field, _moves4(), starts, [[g] for g in goals], at_goal="stay", max_time=MAX_LENGTH
-    )
     began = time.perf_counter()
-    out = prioritized(problem)
+    out = prioritized(_problem(walls, starts, goals))
     ms = (time.perf_counter() - began) * 1000.0
     stuck = {i for i, p in enumerate(out.plans) if p.status != "reached"}
     # SPEC section 11: an agent left on its start may conflict with one planned before it
@@ -301,7 +324,8 @@ def run(cfg: Config) -> dict[str, Any]:
         cases = [(m, k) for m in MAPS for k in AGENTS]
     problems: list[str] = []
     _warm_up()
-    rows = [_row(m, k, True, problems) for m, k in cases]
+    failed: dict[str, dict[str, int]] = {}
+    rows = [_row(m, k, True, problems, failed.setdefault(m, {})) for m, k in cases]
     out: dict[str, Any] = {"rows": rows, "problems": problems, "limit_s": LIMIT_S}
     out["geo_mean_cbs_vs_w9"] = _geo_mean(rows)
     if not cfg.smoke:
@@ -311,10 +335,11 @@ def run(cfg: Config) -> dict[str, Any]:
 
 
 def _warm_up() -> None:
-    """Load the compiled kernels once, so no solver's first time includes it."""
-    field = np.full((2, 2), NEVER, dtype=np.int64)
-    problem = make_problem(field, _moves4(), [(0, 0)], [[(1, 1)]], at_goal="stay")
-    cbs(problem)
+    """Load every compiled kernel once (conflicts, diagrams and all), so no first timing pays."""
+    walls, starts, goals = _instance("empty-16-16", 10)
+    for solver in SOLVERS:
+        if not solver.startswith("w9"):
+            _caplan(walls, starts, goals, solver)()
 
 
 def _geo_mean(rows: list[dict[str, Any]]) -> float | None:
@@ -330,6 +355,8 @@ def _geo_mean(rows: list[dict[str, Any]]) -> float | None:
 def _cell(entry: dict[str, Any] | None) -> str:
     if entry is None:
         return "-"
+    if "skipped_after" in entry:
+        return "·"
     if not entry["solved"]:
         return "invalid" if "invalid" in entry else "✗"
     ms = entry["ms"]
@@ -352,7 +379,8 @@ def markdown(res: dict[str, Any]) -> list[str]:
         "## Many agents: MovingAI MAPF (`*-random-1.scen`, first k rows)",
         "",
         "4-connected, agents stay on their goals, vertex and swap conflicts forbidden; each cell: "
-        f"sum of costs / wall time, ✗ = no solution within {res['limit_s']:.0f} s. "
+        f"sum of costs / wall time, ✗ = no solution within {res['limit_s']:.0f} s, "
+        "· = not run (the solver had already failed on this map at a smaller k). "
         "Every answer is checked for conflicts here.",
         "",
         "| map | k | " + " | ".join(names[s] for s in SOLVERS) + " |",

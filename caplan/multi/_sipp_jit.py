@@ -67,6 +67,14 @@ class Workspace:
     states: IntArray = field(default_factory=lambda: np.empty((_START_CAPACITY, 6), np.int64))
     heap: IntArray = field(default_factory=lambda: np.empty(_START_CAPACITY, np.int64))
     best: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
+    space: Space | None = None  # the space ``arrays`` were made for
+    arrays: tuple[IntArray, IntArray, IntArray, IntArray, BoolArray] | None = None
+
+    def arrays_of(self, space: Space) -> tuple[IntArray, IntArray, IntArray, IntArray, BoolArray]:
+        """``space_arrays(space)``, made once per space."""
+        if self.arrays is None or self.space is not space:
+            self.space, self.arrays = space, space_arrays(space)
+        return self.arrays
 
     def begin(self, intervals: int) -> None:
         """A new search over ``intervals`` interval names: forget the last one's bests."""

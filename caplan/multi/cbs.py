@@ -27,16 +27,20 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from caplan.multi.conflicts import Conflict, Track, pair_conflicts
-from caplan.multi.mdd import build_mdd
+import numpy as np
+import numpy.typing as npt
+
+from caplan.multi.conflicts import Conflict, track_conflicts
+from caplan.multi.mdd import mdd_singletons
 from caplan.multi.problem import AgentPlan, MultiOutcome, MultiProblem, outcome_of
 from caplan.multi.reservations import Reservations
-from caplan.multi.sipp import sipp
+from caplan.multi.sipp import Workspace, sipp
 
 __all__ = ["CbsOptions", "cbs"]
 
 # A constraint on one agent: ("v", cell, -1, t) or ("e", from, to, t).
 Key = tuple[str, int, int, int]
+IntArray = npt.NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,7 @@ class _Chain:
 @dataclass
 class _Node:
     cost: int
-    paths: list[list[int]]
+    paths: list[IntArray]
     arrivals: list[int]
     conflicts: list[Conflict[int]]
     chain: _Chain | None
@@ -77,7 +81,9 @@ class _Search:
     options: CbsOptions
     expanded: int = 0
     nodes: int = 0
-    mdds: dict[tuple[int, frozenset[Key], int], list[frozenset[int]]] = field(default_factory=dict)
+    # per (agent, constraints, arrival): each MDD level's one cell, or -1 (caplan.multi.mdd)
+    mdds: dict[tuple[int, frozenset[Key], int], IntArray] = field(default_factory=dict)
+    workspace: Workspace = field(default_factory=Workspace)
 
     # Low level -------------------------------------------------------------------------------
 
@@ -98,7 +104,7 @@ class _Search:
                 table.reserve_edge(b, a, t)
         return table
 
-    def plan(self, agent: int, keys: frozenset[Key]) -> tuple[list[int], int] | None:
+    def plan(self, agent: int, keys: frozenset[Key]) -> tuple[IntArray, int] | None:
         p = self.problem
         budget = None if self.max_expansions is None else self.max_expansions - self.expanded
         if budget is not None and budget <= 0:
@@ -111,27 +117,28 @@ class _Search:
             stay=p.stay,
             t0=p.t0,
             max_time=p.max_time,
-            heuristic=p.heuristic(agent),
+            heuristic=p.heuristic_array(agent),
             deadline=self.deadline,
             max_expansions=budget,
+            workspace=self.workspace,
         )
         self.expanded += found.expanded
         if found.cut:
             raise _Cut
         if found.path is None or found.arrival is None:
             return None
-        return found.path, found.arrival
+        return np.asarray(found.path, dtype=np.int64), found.arrival
 
-    def mdd(self, agent: int, keys: frozenset[Key], arrival: int) -> list[frozenset[int]]:
+    def mdd(self, agent: int, keys: frozenset[Key], arrival: int) -> IntArray:
         known = self.mdds.get((agent, keys, arrival))
         if known is None:
             p = self.problem
-            known = build_mdd(
+            known = mdd_singletons(
                 p.space,
                 self.table(keys),
                 p.starts[agent],
                 p.goals[agent],
-                p.heuristic(agent),
+                p.heuristic_array(agent),
                 stay=p.stay,
                 t0=p.t0,
                 arrival=arrival,
@@ -141,28 +148,18 @@ class _Search:
 
     # Conflicts -------------------------------------------------------------------------------
 
-    def track(self, node: _Node, agent: int) -> Track[int]:
-        return Track(node.paths[agent], self.problem.t0, self.problem.stay)
-
     def conflicts_of(self, node: _Node, agent: int) -> list[Conflict[int]]:
         """Conflicts between ``agent`` and every other planned agent in ``node``."""
-        mine = self.track(node, agent)
-        cells = set(mine.cells)
-        out: list[Conflict[int]] = []
-        for other in self.agents:
-            if other == agent or cells.isdisjoint(node.paths[other]):
-                continue
-            a, b = min(agent, other), max(agent, other)
-            out.extend(pair_conflicts(a, self.track(node, a), b, self.track(node, b)))
-        return out
+        others = [o for o in self.agents if o != agent]
+        return track_conflicts(agent, node.paths[agent], others, node.paths, self.problem.stay)
 
     def singleton(self, node: _Node, agent: int, cells: Sequence[int], t: int) -> bool:
         """Every cheapest path of ``agent`` stands on ``cells[i]`` at ``t + i``."""
         keys = self.constraints(node.chain, agent)
-        levels = self.mdd(agent, keys, node.arrivals[agent])
+        only = self.mdd(agent, keys, node.arrivals[agent])
         for i, c in enumerate(cells):
-            level = min(t + i - self.problem.t0, len(levels) - 1)  # a stay holds the last level
-            if level < 0 or levels[level] != frozenset((c,)):
+            level = min(t + i - self.problem.t0, only.shape[0] - 1)  # a stay holds the last level
+            if level < 0 or only[level] != c:
                 return False
         return True
 
@@ -260,10 +257,10 @@ class _Search:
         return None
 
 
-def _stuck_agents(search: _Search) -> dict[int, tuple[list[int], int]]:
+def _stuck_agents(search: _Search) -> dict[int, tuple[IntArray, int]]:
     """Plan every agent alone; those with no path stay on their starts, until none is new."""
     p = search.problem
-    solo: dict[int, tuple[list[int], int]] = {}
+    solo: dict[int, tuple[IntArray, int]] = {}
     while True:
         solo.clear()
         newly = []
@@ -302,7 +299,7 @@ def cbs(
     cut = False
     try:
         solo = _stuck_agents(search)
-        root = _Node(0, [[s] for s in problem.starts], [0] * n, [], None)
+        root = _Node(0, [np.array([s], np.int64) for s in problem.starts], [0] * n, [], None)
         for i, (path, arrival) in solo.items():
             root.paths[i], root.arrivals[i] = path, arrival
         root.cost = sum(root.arrivals[i] for i in solo)
@@ -310,7 +307,7 @@ def cbs(
         found = search.run(root)
         if found is not None:
             for i in search.agents:
-                plans[i] = AgentPlan("reached", found.paths[i], found.arrivals[i])
+                plans[i] = AgentPlan("reached", found.paths[i].tolist(), found.arrivals[i])
     except _Cut:
         cut = True
         plans = [
@@ -329,8 +326,7 @@ def _all_conflicts(search: _Search, node: _Node) -> list[Conflict[int]]:
     out: list[Conflict[int]] = []
     agents = search.agents
     for x, a in enumerate(agents):
-        cells = set(node.paths[a])
-        for b in agents[x + 1 :]:
-            if not cells.isdisjoint(node.paths[b]):
-                out.extend(pair_conflicts(a, search.track(node, a), b, search.track(node, b)))
+        out.extend(
+            track_conflicts(a, node.paths[a], agents[x + 1 :], node.paths, search.problem.stay)
+        )
     return out

@@ -18,7 +18,9 @@ from typing import Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Conflict", "Track", "find_conflicts", "pair_conflicts"]
+from caplan._jit import njit
+
+__all__ = ["Conflict", "Track", "find_conflicts", "pair_conflicts", "track_conflicts"]
 
 C = TypeVar("C", bound=Hashable)
 
@@ -199,3 +201,86 @@ def _unique(items: list[Conflict[C]]) -> list[Conflict[C]]:
             seen.add((k.time, k.agents))
             out.append(k)
     return out
+
+
+def track_conflicts(
+    agent: int,
+    mine: npt.NDArray[np.int64],
+    others: Sequence[int],
+    paths: Sequence[npt.NDArray[np.int64]],
+    stays: bool,
+) -> list[Conflict[int]]:
+    """``pair_conflicts`` of ``agent`` with each of ``others`` in turn (all from one time 0).
+
+    Compiled: the tracks are integer cells that all start at the same time, as in CBS.
+    ``paths[o]`` is agent ``o``'s path; the result lists the pairs in the order of ``others``.
+    """
+    if not others:
+        return []
+    offsets = np.zeros(len(others) + 1, dtype=np.int64)
+    np.cumsum([paths[o].shape[0] for o in others], out=offsets[1:])
+    flat = np.concatenate([paths[o] for o in others])
+    rows = _track_kernel(mine, flat, offsets, stays)
+    out: list[Conflict[int]] = []
+    for which, t, kind, x, y in rows.tolist():
+        other = others[which]
+        pair = (agent, other) if agent < other else (other, agent)
+        if kind == 0:
+            out.append(Conflict(t, pair, cell=x))
+        elif agent < other:
+            out.append(Conflict(t, pair, edge=(x, y)))
+        else:
+            out.append(Conflict(t, pair, edge=(y, x)))
+    return out
+
+
+@njit
+def _track_kernel(
+    mine: npt.NDArray[np.int64],
+    flat: npt.NDArray[np.int64],
+    offsets: npt.NDArray[np.int64],
+    stays: bool,
+) -> npt.NDArray[np.int64]:
+    """Rows (other, t, kind, x, y): kind 0 vertex on x; 1 swap, ``mine`` moving x -> y."""
+    rows = np.empty((16, 5), dtype=np.int64)
+    n = 0
+    la = mine.shape[0]
+    for o in range(offsets.shape[0] - 1):
+        b0 = offsets[o]
+        lb = offsets[o + 1] - b0
+        if la == 0 or lb == 0:
+            continue
+        last = max(la, lb) - 1
+        met_on = -1
+        for t in range(last + 1):
+            pa = mine[t] if t < la else (mine[la - 1] if stays else -1)
+            pb = flat[b0 + t] if t < lb else (flat[b0 + lb - 1] if stays else -1)
+            here = pa if pa >= 0 and pa == pb else -1
+            if here >= 0 and here != met_on:
+                if n == rows.shape[0]:
+                    bigger = np.empty((2 * n, 5), dtype=np.int64)
+                    bigger[:n] = rows
+                    rows = bigger
+                rows[n, 0] = o
+                rows[n, 1] = t
+                rows[n, 2] = 0
+                rows[n, 3] = here
+                rows[n, 4] = -1
+                n += 1
+            met_on = here
+            if t < last and pa >= 0 and pb >= 0 and pa != pb:
+                t1 = t + 1
+                na = mine[t1] if t1 < la else (mine[la - 1] if stays else -1)
+                nb = flat[b0 + t1] if t1 < lb else (flat[b0 + lb - 1] if stays else -1)
+                if na == pb and nb == pa:
+                    if n == rows.shape[0]:
+                        bigger = np.empty((2 * n, 5), dtype=np.int64)
+                        bigger[:n] = rows
+                        rows = bigger
+                    rows[n, 0] = o
+                    rows[n, 1] = t
+                    rows[n, 2] = 1
+                    rows[n, 3] = pa
+                    rows[n, 4] = pb
+                    n += 1
+    return rows[:n]

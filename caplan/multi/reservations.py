@@ -175,42 +175,51 @@ class Reservations:
         return Packed(self._vkeys, self._ekeys, self._eto, dense, vstart, estart, widest)
 
     def _pack(self) -> None:
+        # single changes as Python ints (numpy per scalar costs more), tracks as arrays
+        vsingle: list[int] = []
+        esingle: list[int] = []
+        eto_single: list[int] = []
         vparts: list[IntArray] = []
         eparts: list[tuple[IntArray, IntArray]] = []
         stays: list[tuple[int, int]] = []
+        fits = True
         for op in self._pack_todo:
-            if op[0] == "v":
-                vparts.append(_keys([op[1]], [op[2]]))  # type: ignore[list-item]
-            elif op[0] == "e":
-                eparts.append((_keys([op[1]], [op[3]]), np.array([op[2]], dtype=np.int64)))  # type: ignore[list-item]
-            elif op[0] == "s":
-                stays.append((op[1], op[2]))  # type: ignore[arg-type]
+            kind = op[0]
+            if kind == "v":
+                c, t = int(op[1]), int(op[2])  # type: ignore[call-overload]
+                fits = fits and 0 <= c < TIME_SPAN and 0 <= t < TIME_SPAN
+                vsingle.append(c * TIME_SPAN + t)
+            elif kind == "e":
+                a, b, t = int(op[1]), int(op[2]), int(op[3])  # type: ignore[call-overload]
+                fits = fits and 0 <= a < TIME_SPAN and 0 <= t < TIME_SPAN
+                esingle.append(a * TIME_SPAN + t)
+                eto_single.append(b)
+            elif kind == "s":
+                stays.append((int(op[1]), int(op[2])))  # type: ignore[call-overload]
             else:
                 cells = np.asarray(op[1], dtype=np.int64)
                 times = op[2] + np.arange(cells.shape[0], dtype=np.int64)  # type: ignore[operator]
-                vparts.append(_keys(cells, times))
+                keys = _keys(cells, times)
+                fits = fits and not (keys.size and keys[0] < 0)
+                vparts.append(keys)
                 moved = np.flatnonzero(cells[1:] != cells[:-1])
                 eparts.append((_keys(cells[moved], times[moved]), cells[moved + 1]))
                 if op[3]:
                     stays.append((int(cells[-1]), int(times[-1])))
         self._pack_todo = []
         self._add_packed_stays(stays)
-        if any(p.size and p[0] < 0 for p in vparts) or any(k.size and k[0] < 0 for k, _ in eparts):
+        if not fits:
             self._packable = False
         if not self._packable:
             return
         new_v = np.empty(0, dtype=np.int64)
         new_e = np.empty(0, dtype=np.int64)
-        if vparts:
-            new_v = np.unique(np.concatenate(vparts))
-            at = np.searchsorted(self._vkeys, new_v)
-            known = at < self._vkeys.shape[0]
-            known[known] = self._vkeys[at[known]] == new_v[known]
-            new_v = new_v[~known]
-            self._vkeys = _insert_keys(self._vkeys, new_v)
-        if eparts:
-            keys = np.concatenate([k for k, _ in eparts])
-            to = np.concatenate([b for _, b in eparts])
+        if vparts or vsingle:
+            new_v = np.sort(np.concatenate([np.array(vsingle, dtype=np.int64), *vparts]))
+            self._vkeys, new_v = _insert_keys(self._vkeys, new_v)
+        if eparts or esingle:
+            keys = np.concatenate([np.array(esingle, dtype=np.int64), *(k for k, _ in eparts)])
+            to = np.concatenate([np.array(eto_single, dtype=np.int64), *(b for _, b in eparts)])
             order = np.argsort(keys, kind="stable")
             new_e = keys[order]
             self._ekeys, self._eto = _insert_pairs(self._ekeys, self._eto, new_e, to[order])
@@ -391,12 +400,16 @@ def _shift(keys: IntArray, cells: int) -> IntArray:
 
 
 @njit
-def _insert_keys(old: IntArray, new: IntArray) -> IntArray:
-    """``old`` with ``new`` inserted (both sorted, none of ``new`` in ``old``): block copies."""
+def _insert_keys(old: IntArray, new: IntArray) -> tuple[IntArray, IntArray]:
+    """``old`` (sorted, unique) with the keys of ``new`` (sorted) it lacks; and those keys."""
     out = np.empty(old.shape[0] + new.shape[0], dtype=np.int64)
+    added = np.empty(new.shape[0], dtype=np.int64)
     done = 0  # old keys copied so far
     k = 0
+    m = 0
     for i in range(new.shape[0]):
+        if m > 0 and added[m - 1] == new[i]:
+            continue
         lo = done
         hi = old.shape[0]
         while lo < hi:
@@ -405,13 +418,18 @@ def _insert_keys(old: IntArray, new: IntArray) -> IntArray:
                 lo = mid + 1
             else:
                 hi = mid
-        out[k : k + lo - done] = old[done:lo]
+        out[k : k + lo - done] = old[done:lo]  # block copies: memcpy speed
         k += lo - done
         done = lo
+        if lo < old.shape[0] and old[lo] == new[i]:
+            continue
         out[k] = new[i]
         k += 1
-    out[k:] = old[done:]
-    return out
+        added[m] = new[i]
+        m += 1
+    out[k : k + old.shape[0] - done] = old[done:]
+    k += old.shape[0] - done
+    return out[:k], added[:m]
 
 
 @njit

@@ -89,8 +89,8 @@ def sipp(
         h = np.asarray(heuristic, dtype=np.int64)
     ws = workspace if workspace is not None else jit.Workspace()
     ws.begin(table.vertex.shape[0] + space.occ.shape[0])
-    arrays = jit.space_arrays(space)
-    targets = np.unique(np.asarray(goals, dtype=np.int64))
+    arrays = ws.arrays_of(space)
+    targets = np.array(sorted(set(goals)), dtype=np.int64)
     budget = -1 if max_expansions is None else max_expansions
     pause = _PAUSE_EVERY if deadline is not None else INF
     fresh = True
