@@ -322,11 +322,15 @@ def run(cfg: Config) -> dict[str, Any]:
         ]
     else:
         cases = [(m, k) for m in MAPS for k in AGENTS]
+    rows_in = {m: len(read_mapf_scen(data_dir() / f"{m}-random-1.scen").agents) for m, _ in cases}
+    too_many = [(m, k) for m, k in cases if k > rows_in[m]]  # e.g. empty-16-16 has 128 rows
+    cases = [(m, k) for m, k in cases if k <= rows_in[m]]
     problems: list[str] = []
     _warm_up()
     failed: dict[str, dict[str, int]] = {}
     rows = [_row(m, k, True, problems, failed.setdefault(m, {})) for m, k in cases]
     out: dict[str, Any] = {"rows": rows, "problems": problems, "limit_s": LIMIT_S}
+    out["not_in_scen"] = [{"map": m, "agents": k, "rows": rows_in[m]} for m, k in too_many]
     out["geo_mean_cbs_vs_w9"] = _geo_mean(rows)
     if not cfg.smoke:
         out["warehouse_500"] = _warehouse_500(problems)
@@ -389,6 +393,12 @@ def markdown(res: dict[str, Any]) -> list[str]:
     for r in res["rows"]:
         cells = " | ".join(_cell(r["solvers"].get(s)) for s in SOLVERS)
         out.append(f"| {r['map']} | {r['agents']} | {cells} |")
+    for miss in res.get("not_in_scen", []):
+        out += [
+            "",
+            f"{miss['map']}, k = {miss['agents']}: not run, its scen file has only "
+            f"{miss['rows']} agents.",
+        ]
     gm = res.get("geo_mean_cbs_vs_w9")
     if gm is not None:
         out += ["", f"caplan cbs / w9 CBS time, geometric mean where both solved: {gm:.3f}"]
