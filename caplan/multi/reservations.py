@@ -237,9 +237,9 @@ class Reservations:
         if estart.size == 0 and self._ekeys.shape[0] >= _INDEXED:
             return None
         if vstart.size:
-            vstart = vstart + _shift(new_v, cells)
+            vstart = _shifted(vstart, new_v)
         if estart.size:
-            estart = estart + _shift(new_e, cells)
+            estart = _shifted(estart, new_e)
         widest = int(np.diff(vstart).max()) if vstart.size > 1 else self._vkeys.shape[0]
         return (cells, vstart, estart, widest)
 
@@ -391,11 +391,15 @@ def _starts_of(keys: IntArray, cells: int) -> IntArray:
     return out
 
 
-def _shift(keys: IntArray, cells: int) -> IntArray:
-    """How far each row start moves when ``keys`` are inserted: the new keys of lower cells."""
-    counts = np.bincount(keys // TIME_SPAN, minlength=cells + 1)[: cells + 1]
-    out = np.zeros(cells + 1, dtype=np.int64)
-    np.cumsum(counts[:cells], out=out[1:])
+@njit
+def _shifted(starts: IntArray, new: IntArray) -> IntArray:
+    """Row starts after inserting the sorted keys ``new``: each moves by the new keys below it."""
+    out = np.empty_like(starts)
+    j = 0
+    for c in range(starts.shape[0]):
+        while j < new.shape[0] and new[j] < c * TIME_SPAN:
+            j += 1
+        out[c] = starts[c] + j
     return out
 
 

@@ -123,17 +123,24 @@ def test_a_spent_deadline_cuts_the_search() -> None:
 def test_reservations_grow_one_track_at_a_time_like_one_batch() -> None:
     """Packing after every track or once at the end gives the same arrays."""
     rng = np.random.default_rng(7)
-    one, many = Reservations(), Reservations()
-    for _ in range(60):
-        cells = rng.integers(0, 50, size=int(rng.integers(1, 8))).tolist()
-        t0 = int(rng.integers(0, 20))
-        stays = bool(rng.integers(0, 2))
-        one.reserve_track(cells, t0, stays)
-        many.reserve_track(cells, t0, stays)
-        many.packed(64)
-    a, b = one.packed(64), many.packed(64)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(reservations, "_INDEXED", 40)  # row starts from the 40th key: then shifted
+        one, many = Reservations(), Reservations()
+        for _ in range(60):
+            cells = rng.integers(0, 50, size=int(rng.integers(1, 8))).tolist()
+            t0 = int(rng.integers(0, 20))
+            stays = bool(rng.integers(0, 2))
+            one.reserve_track(cells, t0, stays)
+            many.reserve_track(cells, t0, stays)
+            if rng.integers(0, 2):
+                many.reserve_vertex(int(rng.integers(0, 50)), int(rng.integers(0, 30)))
+                one.reserve_vertex(*many._pack_todo[-1][1:])  # type: ignore[arg-type]
+            many.packed(64)
+        a, b = one.packed(64), many.packed(64)
     assert a is not None and b is not None
     assert np.array_equal(a.vertex, b.vertex) and np.array_equal(a.stay, b.stay)
+    assert np.array_equal(a.vertex_start, b.vertex_start) and a.vertex_start.size == 65
+    assert np.array_equal(a.edge_start, b.edge_start) and a.widest == b.widest
     assert sorted(zip(a.edge.tolist(), a.edge_to.tolist(), strict=True)) == sorted(
         zip(b.edge.tolist(), b.edge_to.tolist(), strict=True)
     )
