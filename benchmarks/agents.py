@@ -26,6 +26,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,7 +41,7 @@ from caplan.multi.prioritized import prioritized
 from caplan.multi.problem import MultiProblem, make_problem
 from caplan.search import Moves
 
-__all__ = ["markdown", "run"]
+__all__ = ["markdown", "run", "write_markdown"]
 
 MAPS = [
     "empty-16-16",
@@ -422,3 +423,23 @@ def markdown(res: dict[str, Any]) -> list[str]:
             f"worst {ev['worst_egress']}, {ev['ms']:.0f} ms.",
         ]
     return out
+
+
+def write_markdown(json_path: Path, command: str) -> Path:
+    """``agents.md`` beside a results file: the command, when, the load, then the tables."""
+    res = json.loads(json_path.read_text())
+    measured = res.get("measured", {})
+    load = ", ".join(f"{v:.1f}" for v in measured.get("load_average", []))
+    head = [
+        f"Command: `{command}` ({res.get('seconds', 0.0) / 60:.0f} min).",
+        f"Measured {measured.get('when', '?')} on a 2-core machine shared with other jobs "
+        f"(load average at the end: {load}); wall times, one run each.",
+        "",
+    ]
+    out = json_path.with_suffix(".md")
+    out.write_text("\n".join([*head, *markdown(res)]) + "\n")
+    return out
+
+
+if __name__ == "__main__":
+    print(write_markdown(Path(sys.argv[1]), " ".join(sys.argv[2:]) or "python -m benchmarks"))
