@@ -400,6 +400,8 @@ def markdown(res: dict[str, Any]) -> list[str]:
             f"{miss['map']}, k = {miss['agents']}: not run, its scen file has only "
             f"{miss['rows']} agents.",
         ]
+    if res.get("cut"):
+        out += ["", f"Grid cut: {res['cut']}."]
     gm = res.get("geo_mean_cbs_vs_w9")
     if gm is not None:
         out += ["", f"caplan cbs / w9 CBS time, geometric mean where both solved: {gm:.3f}"]
