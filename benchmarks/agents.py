@@ -33,10 +33,10 @@ import numpy as np
 
 from benchmarks.harness import Config, data_dir
 from caplan.field import NEVER
+from caplan.io.mapf import read_mapf_scen
 from caplan.io.movingai import read_movingai_map
 from caplan.multi.cbs import CbsOptions, cbs
 from caplan.multi.conflicts import Track, find_conflicts
-from caplan.multi.mapf import read_mapf_scen
 from caplan.multi.prioritized import prioritized
 from caplan.multi.problem import MultiProblem, make_problem
 from caplan.search import Moves

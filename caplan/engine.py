@@ -16,7 +16,6 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
-from caplan.multi.run import run_fleet
 from caplan.plugin import MultiPlannerPlugin, ObstacleView, Proposal, Situation, plugin_call
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
@@ -307,5 +306,8 @@ def run(
     """Simulate the scenario of ``world`` to its end and return the result (SPEC section 6);
     a fleet (a planner for many agents) runs through its own loop (SPEC section 11)."""
     if isinstance(world.planner, MultiPlannerPlugin):
+        # Imported here: a single robot's run never loads the fleet search or its kernels.
+        from caplan.multi.run import run_fleet
+
         return run_fleet(world, deadline=deadline, on_interval=on_interval)
     return _Run(world, deadline, on_interval).run()

@@ -28,14 +28,13 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
 
 from caplan.errors import BrokenPluginError, CaplanError, ScenarioError
-from caplan.multi.problem import MultiOutcome, MultiProblem
 from caplan.search import (
     KernelHeuristic,
     Moves,
@@ -44,6 +43,9 @@ from caplan.search import (
     search_cells,
     search_labels,
 )
+
+if TYPE_CHECKING:  # the fleet planners' types; importing them would load their kernels
+    from caplan.multi.problem import MultiOutcome, MultiProblem
 
 __all__ = [
     "API_VERSION",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field, replace
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -34,7 +34,6 @@ from caplan.field import (
 from caplan.grid import walls_array
 from caplan.limits import InputLimits
 from caplan.margin import shift_field
-from caplan.multi.problem import AtGoal
 from caplan.plugin import (
     CostKind,
     FleetOrder,
@@ -61,6 +60,9 @@ from caplan.scenario import (
     rate_fraction,
 )
 from caplan.search import KernelHeuristic, Moves
+
+if TYPE_CHECKING:  # the fleet planners' package would load its kernels on import
+    from caplan.multi.problem import AtGoal
 
 __all__ = [
     "Fields",

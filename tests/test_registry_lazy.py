@@ -61,6 +61,8 @@ def test_planning_from_the_command_line_imports_neither_the_service_nor_ndimage(
     assert (
         not {"fastapi", "uvicorn", "httpx", "matplotlib", "scipy.ndimage", "scipy.linalg"} & loaded
     )
+    # One robot's plan neither imports the fleet searches nor loads their compiled kernels.
+    assert not {m for m in loaded if m.startswith("caplan.multi")}
     assert "caplan.plugins.planners" in loaded  # it did plan
 
 

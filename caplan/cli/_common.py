@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any, cast
 
 from caplan.errors import ScenarioError
+from caplan.io.mapf import read_mapf_scen
 from caplan.io.movingai import read_movingai_map
 from caplan.limits import InputLimits
-from caplan.multi.mapf import read_mapf_scen
 
 __all__ = [
     "HAZARD_UNITS",

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from caplan.errors import ScenarioError
-from caplan.multi.mapf import read_mapf_scen
+from caplan.io.mapf import read_mapf_scen
 
 __all__ = ["ScenRow", "read_movingai_map", "read_movingai_scen"]
 
@@ -62,7 +62,7 @@ class ScenRow:
 def read_movingai_scen(path: str | Path) -> list[ScenRow]:
     """Every problem row of a MovingAI ``.scen`` file.
 
-    One reader serves the single-robot and the MAPF files alike (``caplan.multi.mapf``): it
+    One reader serves the single-robot and the MAPF files alike (``caplan.io.mapf``): it
     checks the rows, so a malformed file is a clear error naming its line.
     """
     scen = read_mapf_scen(path)

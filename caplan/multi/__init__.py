@@ -5,9 +5,9 @@ the shared ``caplan.search.Moves``, and each agent's start and goals. ``make_pro
 agents and builds a ``MultiProblem``; ``prioritized`` and ``cbs`` answer a ``MultiOutcome``.
 """
 
+from caplan.io.mapf import MapfAgent, MapfScenario, read_mapf_scen
 from caplan.multi.cbs import CbsOptions, cbs
 from caplan.multi.conflicts import Conflict, Track, find_conflicts
-from caplan.multi.mapf import MapfAgent, MapfScenario, read_mapf_scen
 from caplan.multi.prioritized import Order, planning_order, prioritized
 from caplan.multi.problem import AgentPlan, MultiOutcome, MultiProblem, make_problem
 from caplan.multi.reservations import Reservations

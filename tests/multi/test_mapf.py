@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from caplan.errors import ScenarioError
-from caplan.multi.mapf import read_mapf_scen
+from caplan.io.mapf import read_mapf_scen
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "movingai"
 
