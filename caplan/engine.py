@@ -21,7 +21,7 @@ from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
 from caplan.verify import min_margin, verify_members
-from caplan.world import World
+from caplan.world import World, learn_arrivals
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
 
@@ -55,15 +55,9 @@ class _Run:
 
     def learn(self) -> None:
         """Take in every event due at the current time."""
-        changed = False
-        while self.arrivals and self.arrivals[0].at <= self.t:
-            arrival = self.arrivals.pop(0)
-            if not changed:
-                self.known_field = self.known_field.copy()
-                changed = True
-            np.minimum(self.known_field, arrival.occupancy, out=self.known_field)
-            self.views.append(self.world.obstacle_view(arrival.obstacle))
-        if changed:  # a new version of the field: pad it once for every search on it
+        self.known_field, taken = learn_arrivals(self.known_field, self.arrivals, self.t)
+        self.views += [self.world.obstacle_view(arrival.obstacle) for arrival in taken]
+        if taken:  # a new version of the field: pad it once for every search on it
             self.grid = padded_grid(self.known_field, self.world.moves)
         while self.goal_changes and self.goal_changes[0].at <= self.t:
             self.goal = self.goal_changes.pop(0).goal

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import Annotated, Any, Literal
 
@@ -47,6 +48,7 @@ __all__ = [
     "PluginSpec",
     "Robot",
     "Scenario",
+    "check_own_goals",
     "check_time",
     "load_scenario",
     "rate_fraction",
@@ -218,6 +220,23 @@ class Obstacle(_Model):
         if isinstance(value, int) and not isinstance(value, bool):
             return str(value)
         return value
+
+
+def check_own_goals(goals: Sequence[Sequence[Cell]]) -> None:
+    """With ``multi.at_goal`` ``stay`` no two agents may have the same single goal (SPEC 11):
+    one of them could never arrive. ``goals[i]`` is agent i's list of goals."""
+    owner: dict[tuple[int, int], int] = {}
+    for i, own in enumerate(goals):
+        if len(own) != 1:
+            continue
+        cell = (int(own[0][0]), int(own[0][1]))
+        if cell in owner:
+            raise ScenarioError(
+                f"goal {list(cell)} is also agents[{owner[cell]}]'s only goal; with "
+                "multi.at_goal 'stay' each agent needs a goal of its own",
+                field=f"agents[{i}].goal",
+            )
+        owner[cell] = i
 
 
 def check_time(at: object, field: str = "at") -> int:

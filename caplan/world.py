@@ -57,6 +57,7 @@ from caplan.scenario import (
     PluginSpec,
     Robot,
     Scenario,
+    check_own_goals,
     rate_fraction,
 )
 from caplan.search import KernelHeuristic, Moves
@@ -86,6 +87,7 @@ __all__ = [
     "compile_obstacle",
     "compile_world",
     "endpoints",
+    "learn_arrivals",
     "neighborhood_offsets",
 ]
 
@@ -342,7 +344,7 @@ def compile_fleet(scenario: Scenario) -> Fleet | None:
     agents = scenario.agents
     _check_distinct_starts(scenario)
     if scenario.multi.at_goal == "stay":
-        _check_own_goals(scenario)
+        check_own_goals([agent.goals for agent in scenario.agents or []])
     for i, event in enumerate(scenario.events):
         if not isinstance(event, AddObstacleEvent):
             raise ScenarioError(
@@ -370,22 +372,6 @@ def _check_distinct_starts(scenario: Scenario) -> None:
                 field=f"agents[{i}].start",
             )
         seen[agent.start] = i
-
-
-def _check_own_goals(scenario: Scenario) -> None:
-    """With ``stay`` two agents cannot both end on one single goal (SPEC section 11)."""
-    owner: dict[Cell, int] = {}
-    for i, agent in enumerate(scenario.agents or []):
-        goals = agent.goals
-        if len(goals) != 1:
-            continue
-        if goals[0] in owner:
-            raise ScenarioError(
-                f"goal {list(goals[0])} is also agents[{owner[goals[0]]}]'s only goal; with "
-                "multi.at_goal 'stay' each agent needs a goal of its own",
-                field=f"agents[{i}].goal",
-            )
-        owner[goals[0]] = i
 
 
 def _compile_fields(scenario: Scenario, walls: BoolGrid, registry: Registry) -> Fields:
@@ -812,3 +798,20 @@ def _tightest_builtin(
     if best is None:
         raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
     return best[2], best[1], best[3]
+
+
+def learn_arrivals(
+    known: IntArray, arrivals: list[ObstacleArrival], now: int
+) -> tuple[IntArray, list[ObstacleArrival]]:
+    """Take the surprises due by ``now`` off the front of ``arrivals`` (sorted by time) and fold
+    them into the known field: a new array when any came (the old version stays as it was, for
+    whoever still holds it), ``known`` itself when none did. Returns the field and those taken."""
+    taken: list[ObstacleArrival] = []
+    while arrivals and arrivals[0].at <= now:
+        taken.append(arrivals.pop(0))
+    if not taken:
+        return known, taken
+    field = known.copy()
+    for arrival in taken:
+        np.minimum(field, arrival.occupancy, out=field)
+    return field, taken

@@ -21,6 +21,7 @@ from caplan.errors import ScenarioError
 from caplan.multi.conflicts import Conflict, Track, find_conflicts
 from caplan.multi.reservations import Reservations
 from caplan.multi.space import Cell, Space, make_space
+from caplan.scenario import check_own_goals
 from caplan.search import Moves
 
 __all__ = [
@@ -146,7 +147,7 @@ def make_problem(
             raise ScenarioError("an agent needs at least one goal", field=f"agents[{i}].goal")
         flat_goals.append([_cell(space, g, f"agents[{i}].goal[{j}]") for j, g in enumerate(gs)])
     if at_goal == "stay":
-        _check_shared_goals(flat_goals, goals)
+        check_own_goals(goals)
     return MultiProblem(
         space, flat_starts, flat_goals, at_goal, t0, max_time, reserved or Reservations()
     )
@@ -161,18 +162,3 @@ def _cell(space: Space, cell: Cell, where: str) -> int:
             code="OUTSIDE_GRID",
         )
     return space.flat((x, y))
-
-
-def _check_shared_goals(flat_goals: list[list[int]], goals: Sequence[Sequence[Cell]]) -> None:
-    """With ``stay`` two agents cannot both end on one single goal (SPEC section 11)."""
-    owner: dict[int, int] = {}
-    for i, gs in enumerate(flat_goals):
-        if len(gs) != 1:
-            continue
-        if gs[0] in owner:
-            raise ScenarioError(
-                f"goal {list(goals[i][0])} is also agents[{owner[gs[0]]}]'s only goal; with "
-                "multi.at_goal 'stay' each agent needs a goal of its own",
-                field=f"agents[{i}].goal",
-            )
-        owner[gs[0]] = i

@@ -33,7 +33,7 @@ from caplan.plugin import MultiPlannerPlugin, MultiSituation, plugin_call
 from caplan.result import AgentResult, Interval, Result, Stats, Status, Verified
 from caplan.scenario import Cell
 from caplan.verify import checked_pairs, verify_fleet
-from caplan.world import Fleet, World
+from caplan.world import Fleet, World, learn_arrivals
 
 __all__ = ["FleetIntervalCallback", "first_hit", "fleet_status", "outcome_problem", "run_fleet"]
 
@@ -92,14 +92,8 @@ class _FleetRun:
 
     def learn(self) -> None:
         """Take in every surprise due now: the planning field gets it (shifted by the margin)."""
-        changed = False
-        while self.arrivals and self.arrivals[0].at <= self.t:
-            arrival = self.arrivals.pop(0)
-            if not changed:
-                self.known_field = self.known_field.copy()
-                changed = True
-            np.minimum(self.known_field, arrival.occupancy, out=self.known_field)
-        if changed or self.space is None:
+        self.known_field, taken = learn_arrivals(self.known_field, self.arrivals, self.t)
+        if taken or self.space is None:
             self.space = make_space(self.known_field, self.world.moves)
 
     # -- planning ---------------------------------------------------------------------------
