@@ -141,7 +141,19 @@ def warm_up(registry: Registry | None = None) -> float:
     # A planner for many agents warms up on the same grid with two agents (SPEC section 11).
     fleet = {k: v for k, v in tiny.items() if k not in ("start", "goal")}
     fleet["agents"] = [{"start": [0, 0], "goal": [3, 2]}, {"start": [3, 2], "goal": [0, 0]}]
+    # An ensemble (SPEC section 10), below q = 1: the kernels of the members' order statistic.
+    ensemble = {
+        **tiny,
+        "ensemble": 3,
+        "obstacles": [
+            {"cells": [[3, 0]], "rate": [0.5, 0.25, 1.0]},
+            {"cells": [[0, 2]], "rate": 0.5, "appears_at": [0, 1, 2]},
+        ],
+        "planner": {"confidence": 0.5},
+    }
     registry = registry or default_registry()
+    predict(ensemble, 1, probability=True, registry=registry)
+    plan(ensemble, registry=registry)  # T_q
     for name in registry.names("caplan.planners"):
         if registry.distribution_of("caplan.planners", name) == BUILTIN_DISTRIBUTION:
             many = issubclass(registry.get("caplan.planners", name), MultiPlannerPlugin)

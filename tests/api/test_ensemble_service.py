@@ -21,11 +21,14 @@ TWO: dict[str, Any] = {
 
 
 async def test_predict_probability(make_client: ClientFactory) -> None:
+    # First in this process: the kernels compile here, not inside the service's deadline (the
+    # service compiles them at start; this client skips that warm-up).
+    expected = caplan.predict(TWO, 2, probability=True).tolist()
     async with make_client() as client:
         r = await client.post("/v1/predict", json={"scenario": TWO, "at": 2, "probability": True})
         bad = await client.post("/v1/predict", json={"scenario": TWO, "at": 2, "probability": 3})
     assert r.status_code == 200
-    assert r.json()["probability"] == caplan.predict(TWO, 2, probability=True).tolist()
+    assert r.json()["probability"] == expected
     assert bad.status_code == 422 and bad.json()["error"]["field"] == "probability"
 
 

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
+import functools
 import json
 import sys
+from collections.abc import Callable, Coroutine
 from pathlib import Path
 from typing import Any
 
@@ -14,12 +18,17 @@ import caplan
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 from service_helpers import app_client, example
 
-pytestmark = pytest.mark.anyio
 
+def own_loop(test: Callable[..., Coroutine[Any, Any, None]]) -> Callable[..., None]:
+    """Run an async test in a thread of its own, so in an event loop of its own: the browser
+    tests' Playwright keeps a loop running in the main thread for the rest of the session."""
 
-@pytest.fixture
-def anyio_backend() -> str:
-    return "asyncio"
+    @functools.wraps(test)
+    def run(*args: Any, **kwargs: Any) -> None:
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            pool.submit(lambda: asyncio.run(test(*args, **kwargs))).result()
+
+    return run
 
 
 def without_timing(result: dict[str, Any]) -> dict[str, Any]:
@@ -34,6 +43,7 @@ SURPRISED = {
 }
 
 
+@own_loop
 async def test_plan_answers_what_the_library_does() -> None:
     scenario = example("fleet-warehouse-fire")
     expected = caplan.plan(scenario).model_dump(mode="json")
@@ -44,6 +54,7 @@ async def test_plan_answers_what_the_library_does() -> None:
     assert len(r.json()["agents"]) == 6
 
 
+@own_loop
 async def test_the_stream_has_one_line_per_interval_with_every_agents_plan() -> None:
     expected = caplan.plan(SURPRISED).model_dump(mode="json")
     assert len(expected["intervals"]) == 2
@@ -60,6 +71,7 @@ async def test_the_stream_has_one_line_per_interval_with_every_agents_plan() -> 
     assert without_timing(last["result"]) == without_timing(expected)
 
 
+@own_loop
 async def test_too_many_agents_is_413() -> None:
     async with app_client(max_agents=5) as client:
         r = await client.post("/v1/plan", json=example("fleet-warehouse-fire"))
@@ -75,6 +87,7 @@ async def test_too_many_agents_is_413() -> None:
         ({"multi": {"at_goal": "stay", "order": "sideways"}}, "multi.order"),
     ],
 )
+@own_loop
 async def test_bad_fleets_are_422_naming_the_field(change: dict[str, Any], field: str) -> None:
     scenario = {**example("fleet-warehouse-fire"), **change}
     async with app_client() as client:
@@ -83,6 +96,7 @@ async def test_bad_fleets_are_422_naming_the_field(change: dict[str, Any], field
     assert r.json()["error"]["field"] == field
 
 
+@own_loop
 async def test_a_bad_agent_cell_is_422_naming_the_agent() -> None:
     scenario = example("fleet-warehouse-fire")
     scenario["agents"][2]["goal"] = [1, 1]  # a shelf
