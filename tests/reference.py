@@ -375,26 +375,8 @@ def check_trajectory(
 ) -> Violation | None:
     """The first violation of SPEC section 3 by ``trajectory`` (positions at t = 0, 1, ...)."""
     tl = Timeline(scenario, include_events=include_events)
-    robot = scenario.get("robot", {})
-    moves = set(offsets_of(robot.get("neighborhood", "moore"))) | {(0, 0)}
-    corner_cutting = bool(robot.get("corner_cutting", False))
-    traj = [(int(x), int(y)) for x, y in trajectory]
-    if not traj or traj[0] != tuple(scenario["start"]):
-        return Violation(0, tuple(traj[:1]), "start")
-    if not tl.free(traj[0][0], traj[0][1], 0):
-        return Violation(0, (traj[0],), "occupied")
-    for t in range(1, len(traj)):
-        p, q = traj[t - 1], traj[t]
-        dx, dy = q[0] - p[0], q[1] - p[1]
-        if (dx, dy) not in moves:
-            return Violation(t, (q,), "illegal_move")
-        if not tl.free(q[0], q[1], t):
-            return Violation(t, (q,), "occupied")
-        if not corner_cutting and abs(dx) == 1 and abs(dy) == 1:
-            sides = tuple(c for c in ((p[0] + dx, p[1]), (p[0], p[1] + dy)) if not tl.free(*c, t))
-            if sides:
-                return Violation(t, sides, "corner")
-    return None
+    start = (int(scenario["start"][0]), int(scenario["start"][1]))
+    return check_agent(scenario, tl, start, trajectory)
 
 
 def trajectory_length(trajectory: Iterable[Sequence[int]]) -> float:
