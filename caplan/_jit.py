@@ -12,6 +12,10 @@ package, or in the user's cache directory when the package is read-only, or wher
 ``NUMBA_CACHE_DIR`` says: in a read-only container point that at a writable directory (a
 volume, to keep it across runs). Where no directory is writable at all, caplan compiles in
 memory in each process instead of failing (``CACHE_ENABLED`` is then False).
+
+After ``caplan compile`` (``caplan.aot``) the first kernel call looks for the kernels compiled
+ahead of time instead: a call whose argument types one of them was built for runs it, without
+numba; any other call loads numba and goes on as above.
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["CACHE_ENABLED", "JIT_ENABLED", "njit"]
+from caplan.aot import call_key, load_table
+
+__all__ = ["CACHE_ENABLED", "JIT_ENABLED", "all_kernels", "njit", "prefer_numba"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -34,7 +40,10 @@ CACHE_ENABLED = JIT_ENABLED
 
 _LOCK = threading.Lock()
 _PENDING: list[_Deferred] = []
-_NUMBA: Any = None  # the numba module, once a kernel has run
+_ALL: list[_Deferred] = []  # every kernel made, for ``caplan compile``
+_NUMBA: Any = None  # the numba module, once a kernel has needed it
+_AOT: Any = None  # caplan.aot.AotTable once looked for and found
+_AOT_LOOKED = False
 
 
 def _compile(func: Callable[..., Any]) -> Any:
@@ -54,7 +63,9 @@ class _Deferred:
 
     def __init__(self, func: Callable[..., Any]) -> None:
         self.func = func
+        self.key = f"{func.__module__}.{func.__qualname__}"
         self.dispatcher: Any = None
+        self.compiled: dict[Any, Callable[..., Any]] | None = None  # ahead of time, by call key
         self.__name__ = func.__name__
         self.__qualname__ = func.__qualname__
         self.__doc__ = func.__doc__
@@ -62,11 +73,44 @@ class _Deferred:
         self.__wrapped__ = func
 
     def __call__(self, *args: Any) -> Any:
+        if not _AOT_LOOKED:
+            _look_for_compiled()
+        compiled = self.compiled
+        if compiled is not None:
+            ready = compiled.get(call_key(args))
+            if ready is not None:
+                return ready(*args)
         dispatcher = self.dispatcher
         if dispatcher is None:
             _load_all()
             dispatcher = self.dispatcher
         return dispatcher(*args)
+
+
+def _look_for_compiled() -> None:
+    """Once per process: attach the kernels of ``caplan compile`` if they match the code."""
+    global _AOT, _AOT_LOOKED
+    with _LOCK:
+        if _AOT_LOOKED:
+            return
+        if _NUMBA is None:  # a process that already runs numba keeps to it
+            _AOT = load_table()
+        if _AOT is not None:
+            for deferred in _ALL:
+                deferred.compiled = _AOT.kernels.get(deferred.key)
+        _AOT_LOOKED = True
+
+
+def prefer_numba() -> None:
+    """Never use kernels compiled ahead of time in this process (``caplan compile`` itself)."""
+    global _AOT_LOOKED
+    with _LOCK:
+        _AOT_LOOKED = True
+
+
+def all_kernels() -> list[_Deferred]:
+    """Every kernel made so far (with its dispatcher once numba has run it)."""
+    return list(_ALL)
 
 
 def _load_all() -> None:
@@ -122,10 +166,14 @@ def _swap_in(done: list[_Deferred]) -> None:
 if JIT_ENABLED:
 
     def njit(func: F) -> F:
-        if _NUMBA is not None:
-            return cast(F, _compile(func))
         deferred = _Deferred(func)
         with _LOCK:
+            _ALL.append(deferred)
+            if _NUMBA is not None:  # kernels calling it compile against its dispatcher
+                deferred.dispatcher = _compile(func)
+                return cast(F, deferred.dispatcher)
+            if _AOT is not None:
+                deferred.compiled = _AOT.kernels.get(deferred.key)
             _PENDING.append(deferred)
         return cast(F, deferred)
 

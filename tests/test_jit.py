@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -11,8 +12,12 @@ from caplan._jit import JIT_ENABLED, njit
 
 
 def _imports_after(code: str) -> set[str]:
+    # Without the kernels of `caplan compile` (tests/test_aot.py): those run without numba.
     probe = f"import sys\n{code}\nprint(' '.join(sorted(sys.modules)))"
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    env = {**os.environ, "CAPLAN_AOT": "0"}
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, env=env
+    )
     return set(out.stdout.split())
 
 
