@@ -137,15 +137,16 @@ def _field(res: dict[str, Any]) -> list[str]:
 
 def _startup(res: dict[str, Any]) -> list[str]:
     out = [
-        "## Start-up: one whole `caplan plan` process, numba's cache warm",
+        "## Start-up: one whole `caplan plan` process, caches warm",
         "",
-        "| command | runs | wall s (min / median / max) | CPU s (min / median / max) | target |",
-        "|---|---|---|---|---|",
+        "| command | kernels | runs | wall s (min / median / max) | CPU s (min / median / max) "
+        "| target |",
+        "|---|---|---|---|---|---|",
     ]
     for r in res["rows"]:
         wall, cpu = r["wall_s"], r["cpu_s"]
         out.append(
-            f"| `{r['command']}` | {r['runs']} "
+            f"| `{r['command']}` | {r.get('kernels', 'numba')} | {r['runs']} "
             f"| {wall['min']:.2f} / {wall['median']:.2f} / {wall['max']:.2f} "
             f"| {cpu['min']:.2f} / {cpu['median']:.2f} / {cpu['max']:.2f} "
             f"| <= {r['target_s']} s wall |"
@@ -204,6 +205,7 @@ def _startup_target(res: dict[str, Any]) -> str | None:
     wall = row["wall_s"]["median"]
     return (
         f"| `caplan plan` fig. 3 <= {row['target_s']} s wall, warm caches "
+        f"({row.get('kernels', 'numba')}) "
         f"| {_verdict(wall <= row['target_s'])}: median {wall:.2f} s wall, "
         f"{row['cpu_s']['median']:.2f} s CPU (shared machine: see its load) |"
     )

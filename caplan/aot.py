@@ -22,9 +22,7 @@ import importlib
 import importlib.util
 import json
 import os
-import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -199,6 +197,8 @@ def build(kernels: Iterable[Any], directory: Path = _PACKAGE_DIR, name: str = MO
     The module is written to a temporary directory first and moved in place with its manifest
     last, so a process starting meanwhile sees the old build or none, never half of one.
     """
+    import shutil
+    import tempfile
     import warnings
 
     began = time.perf_counter()
