@@ -17,10 +17,15 @@ from caplan.errors import LimitExceeded, ScenarioError
 
 __all__ = ["json_depth", "parse_json", "read_body"]
 
-# A JSON string, written so the regex runs in linear time on long strings (walls rows).
-_STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
-_OPEN = np.frombuffer(b"[{", dtype=np.uint8)
-_CLOSE = np.frombuffer(b"]}", dtype=np.uint8)
+# What is left of valid JSON once its strings' escaped backslashes and quotes are gone: keeping
+# only quotes and brackets (C-speed ``translate``), a string is a pair of quotes with brackets at
+# most between them, and removing those pairs leaves the structure's brackets alone.
+_ESCAPED_BACKSLASH, _ESCAPED_QUOTE = b"\\\\", b'\\"'
+_NOT_STRUCTURE = bytes(c for c in range(256) if c not in b'"[]{}')
+_STRING = re.compile(rb'"[^"]*"')
+_STEP = np.zeros(256, dtype=np.int32)
+_STEP[list(b"[{")] = 1
+_STEP[list(b"]}")] = -1
 
 
 async def read_body(request: Request, max_bytes: int) -> bytes:
@@ -45,9 +50,12 @@ async def read_body(request: Request, max_bytes: int) -> bytes:
 
 def json_depth(raw: bytes) -> int:
     """The deepest nesting of arrays/objects in valid JSON ``raw`` (0 for a scalar)."""
-    bare = np.frombuffer(_STRING.sub(b'""', raw), dtype=np.uint8)
-    step = np.isin(bare, _OPEN).astype(np.int32) - np.isin(bare, _CLOSE).astype(np.int32)
-    return int(np.cumsum(step).max()) if step.size else 0
+    # In valid JSON a backslash only appears in a string and always starts an escape pair.
+    unescaped = raw.replace(_ESCAPED_BACKSLASH, b"").replace(_ESCAPED_QUOTE, b"")
+    brackets = _STRING.sub(b"", unescaped.translate(None, _NOT_STRUCTURE))
+    if not brackets:
+        return 0
+    return int(np.cumsum(_STEP[np.frombuffer(brackets, dtype=np.uint8)]).max())
 
 
 def parse_json(raw: bytes, max_depth: int) -> Any:

@@ -7,6 +7,8 @@ import json
 import pytest
 from caplan.api.body import json_depth, parse_json
 from caplan.api.examples import scenarios
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from service_helpers import EXAMPLES_DIR
 
 from caplan.errors import LimitExceeded
@@ -25,6 +27,32 @@ from caplan.errors import LimitExceeded
 )
 def test_json_depth_ignores_brackets_in_strings(text: str, depth: int) -> None:
     assert json_depth(text.encode()) == depth
+
+
+_TRICKY = st.text(alphabet=st.sampled_from('[]{}"\\/ab\n\té'), max_size=8)
+_JSON = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | _TRICKY,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(_TRICKY, inner, max_size=4),
+    max_leaves=30,
+)
+
+
+def _depth(value: object) -> int:
+    """The plain definition: one more than the deepest member, for arrays and objects."""
+    if isinstance(value, list):
+        return 1 + max(map(_depth, value), default=0)
+    if isinstance(value, dict):
+        return 1 + max(map(_depth, value.values()), default=0)
+    return 0
+
+
+@settings(max_examples=1000, deadline=None)
+@given(_JSON, st.booleans(), st.sampled_from([None, 1]))
+def test_json_depth_is_the_nesting_of_the_parsed_value(
+    value: object, ascii_only: bool, indent: int | None
+) -> None:
+    raw = json.dumps(value, ensure_ascii=ascii_only, indent=indent).encode()
+    assert json_depth(raw) == _depth(value)
 
 
 def test_depth_limit() -> None:
