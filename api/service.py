@@ -62,25 +62,35 @@ class PlanningPool:
                 )
             return job(deadline)
 
+        await self._admit(deadline)
+        try:
+            future = asyncio.get_running_loop().run_in_executor(self._executor, guarded)
+            wait = max(0.0, deadline - time.monotonic()) + _GRACE_S
+            try:
+                # asyncio.wait leaves the job running on a timeout (it stops at its deadline
+                # check) and needs no shield around it.
+                done, _ = await asyncio.wait((future,), timeout=wait)
+            except asyncio.CancelledError:
+                future.cancel()
+                raise
+            if not done:
+                future.cancel()
+                raise PlanningTimeout()
+            return future.result()
+        finally:
+            self._slots.release()
+
+    async def _admit(self, deadline: float) -> None:
+        """Take a planning slot, waiting at most until ``deadline``."""
+        if not self._slots.locked():
+            await self._slots.acquire()  # free: returns at once, without a task and a timer
+            return
         try:
             await asyncio.wait_for(self._slots.acquire(), max(0.0, deadline - time.monotonic()))
         except TimeoutError:
             raise PlanningTimeout(
                 "the service was busy: the request waited for a free planner past its deadline"
             ) from None
-        try:
-            future = asyncio.get_running_loop().run_in_executor(self._executor, guarded)
-            wait = max(0.0, deadline - time.monotonic()) + _GRACE_S
-            try:
-                return await asyncio.wait_for(asyncio.shield(future), wait)
-            except TimeoutError:
-                future.cancel()
-                raise PlanningTimeout() from None
-            except asyncio.CancelledError:
-                future.cancel()
-                raise
-        finally:
-            self._slots.release()
 
     def shutdown(self) -> None:
         self._executor.shutdown(wait=False, cancel_futures=True)
