@@ -56,6 +56,35 @@ __all__ = [
 
 PASSABLE_CHARS = frozenset(".GS")
 BLOCKED_CHARS = frozenset("@OTW")
+_GRID_BYTES = "".join(sorted(PASSABLE_CHARS | BLOCKED_CHARS)).encode("ascii")
+
+
+def _all_grid_chars(rows: list[str]) -> bool:
+    """Whether every character of ``rows`` is a grid character (one pass in C over all rows)."""
+    joined = "".join(rows)
+    return joined.isascii() and not joined.encode("ascii").translate(None, _GRID_BYTES)
+
+
+def _raise_first_bad_row(rows: list[str], width: int) -> None:
+    """Raise the error naming the first row of the wrong length or with a foreign character."""
+    allowed = PASSABLE_CHARS | BLOCKED_CHARS
+    for y, row in enumerate(rows):
+        if len(row) != width:
+            raise PydanticCustomError(
+                "invalid_grid",
+                "row {row} has {got} characters, expected {want} like row 0",
+                {"row": y, "got": len(row), "want": width},
+            )
+        bad = set(row) - allowed
+        if bad:
+            x = next(i for i, ch in enumerate(row) if ch in bad)
+            raise PydanticCustomError(
+                "invalid_grid",
+                "row {row}, column {col}: character '{char}' is not one of . G S (passable) "
+                "or @ O T W (wall)",
+                {"row": y, "col": x, "char": row[x]},
+            )
+
 
 Cell = tuple[int, int]
 """A cell ``[x, y]``: x is the column, y the row (row 0 first)."""
@@ -134,23 +163,9 @@ class Grid(_Model):
         width = len(rows[0])
         if width == 0:
             raise PydanticCustomError("invalid_grid", "row 0 is empty; rows need width >= 1")
-        allowed = PASSABLE_CHARS | BLOCKED_CHARS
-        for y, row in enumerate(rows):
-            if len(row) != width:
-                raise PydanticCustomError(
-                    "invalid_grid",
-                    "row {row} has {got} characters, expected {want} like row 0",
-                    {"row": y, "got": len(row), "want": width},
-                )
-            bad = set(row) - allowed
-            if bad:
-                x = next(i for i, ch in enumerate(row) if ch in bad)
-                raise PydanticCustomError(
-                    "invalid_grid",
-                    "row {row}, column {col}: character '{char}' is not one of . G S (passable) "
-                    "or @ O T W (wall)",
-                    {"row": y, "col": x, "char": row[x]},
-                )
+        lengths = set(map(len, rows))
+        if lengths != {width} or not _all_grid_chars(rows):
+            _raise_first_bad_row(rows, width)  # the slow scan, only to name the bad place
         return rows
 
     @model_validator(mode="after")
