@@ -1,6 +1,8 @@
 # mypy: disable-error-code="import-untyped"
-"""Static 8-connected queries: caplan (JPS, and its plain A*) beside w9, pyastar2d and the
-pure-Python finders, on the longest-bucket rows of every MovingAI map and on 1000x1000 grids.
+"""Static 8-connected queries: caplan (``StaticMap``: JPS or A* as it picks per map, both with
+landmark bounds; and its A*) beside w9, pyastar2d and the pure-Python finders, on the
+longest-bucket rows of every MovingAI map and on 1000x1000 grids. Every finder is prepared
+outside the timing (caplan's ``StaticMap``, its landmarks included: ``prepare_ms`` per row).
 
 Model: octile costs (1 and sqrt 2), no corner cutting, as the MovingAI optimal lengths assume.
 w9 ``AStar`` (``only_when_no_obstacle``, diagonal cost sqrt 2), python-pathfinding
@@ -13,6 +15,7 @@ in its own model; its length is reported in ours, beside caplan's.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -90,11 +93,16 @@ Finder = Callable[[np.ndarray], Callable[[Cell, Cell], Any]]
 
 
 def _caplan(method: str) -> Finder:
+    """caplan's ``StaticMap`` ("auto": the method it picks for the map, A* or JPS)."""
+
     def prepare(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
-        m = StaticMap(walls)
-        return lambda s, g: m.path(s, g, method=method).cells  # type: ignore[arg-type]
+        return _query(StaticMap(walls), method)
 
     return prepare
+
+
+def _query(m: StaticMap, method: str) -> Callable[[Cell, Cell], Any]:
+    return lambda s, g: m.path(s, g, method=method).cells  # type: ignore[arg-type]
 
 
 def _w9(walls: np.ndarray) -> Callable[[Cell, Cell], Any]:
@@ -191,7 +199,12 @@ def run(cfg: Config) -> dict[str, Any]:
             "length": {},
             "ratio": {},
         }
-        ours = _caplan("jps")(walls)
+        began = time.perf_counter()
+        prepared = StaticMap(walls)
+        row["prepare_ms"] = (time.perf_counter() - began) * 1000.0
+        row["method"] = "jps" if prepared.prefers_jps else "astar"
+        row["landmarks"] = prepared.landmarks
+        ours = _query(prepared, "auto")
         lengths = []
         for s, g, opt in queries:
             cells = ours(s, g)
@@ -211,7 +224,7 @@ def run(cfg: Config) -> dict[str, Any]:
             return go
 
         row["ms"]["caplan"] = median_ms(batch(ours), cfg.repeat)
-        astar = _caplan("astar")(walls)
+        astar = _query(prepared, "astar")
         row["ms"]["caplan_astar"] = median_ms(batch(astar), cfg.repeat)
         for peer, (finder, same_model, _) in PEERS.items():
             pure = peer in ("python_pathfinding", "networkx")
