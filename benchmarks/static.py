@@ -3,6 +3,8 @@
 landmark bounds; and its A*) beside w9, pyastar2d and the pure-Python finders, on the
 longest-bucket rows of every MovingAI map and on 1000x1000 grids. Every finder is prepared
 outside the timing (caplan's ``StaticMap``, its landmarks included: ``prepare_ms`` per row).
+The compiled finders are timed in turns, round by round (``_interleaved_ms``), so that the
+shared machine's changing load falls on all of them alike.
 
 Model: octile costs (1 and sqrt 2), no corner cutting, as the MovingAI optimal lengths assume.
 w9 ``AStar`` (``only_when_no_obstacle``, diagonal cost sqrt 2), python-pathfinding
@@ -15,6 +17,7 @@ in its own model; its length is reported in ours, beside caplan's.
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from collections.abc import Callable
 from typing import Any
@@ -32,6 +35,7 @@ Query = tuple[Cell, Cell, float | None]  # start, goal, known optimal length
 SQRT2 = math.sqrt(2.0)
 PURE_PYTHON_MAX_CELLS = 128 * 128  # python-pathfinding and networkx take seconds beyond this
 MAX_QUERIES = 10
+MIN_TIMED_S = 0.002  # a timed pass shorter than this is repeated inside the timing
 
 
 def _length(cells: Any) -> float:
@@ -185,6 +189,37 @@ PEERS: dict[str, tuple[Finder, bool, str]] = {
 }
 
 
+def _batch(query: Callable[[Cell, Cell], Any], todo: list[Query], times: int) -> Callable[[], None]:
+    def go() -> None:
+        for _ in range(times):
+            for s, g, _ in todo:
+                query(s, g)
+
+    return go
+
+
+def _interleaved_ms(
+    finders: dict[str, Callable[[Cell, Cell], Any]], todo: list[Query], repeat: int
+) -> dict[str, float]:
+    """Median ms of one pass over ``todo`` per finder, the finders taking turns in every round
+    (so a change in the machine's load falls on all of them alike). A pass shorter than
+    ``MIN_TIMED_S`` (first finder's) is repeated inside each timing and divided out: timer
+    and scheduler noise would otherwise swamp passes of a few microseconds."""
+    first = next(iter(finders.values()))
+    one = median_ms(_batch(first, todo, 1), 3) / 1000.0
+    times = max(1, math.ceil(MIN_TIMED_S / max(one, 1e-9)))
+    batches = {name: _batch(query, todo, times) for name, query in finders.items()}
+    for go in batches.values():
+        go()  # warm-up
+    runs: dict[str, list[float]] = {name: [] for name in finders}
+    for _ in range(max(1, repeat)):
+        for name, go in batches.items():
+            began = time.perf_counter()
+            go()
+            runs[name].append((time.perf_counter() - began) * 1000.0 / times)
+    return {name: statistics.median(ms) for name, ms in runs.items()}
+
+
 def run(cfg: Config) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     problems: list[str] = []
@@ -214,18 +249,10 @@ def run(cfg: Config) -> dict[str, Any]:
                 problems.append(f"{name} {s}->{g}: caplan {length:.6f} != MovingAI {opt:.6f}")
         row["length"]["caplan"] = float(sum(lengths))
 
-        def batch(
-            query: Callable[[Cell, Cell], Any], todo: list[Query] = queries
-        ) -> Callable[[], None]:
-            def go() -> None:
-                for s, g, _ in todo:
-                    query(s, g)
-
-            return go
-
-        row["ms"]["caplan"] = median_ms(batch(ours), cfg.repeat)
-        astar = _query(prepared, "astar")
-        row["ms"]["caplan_astar"] = median_ms(batch(astar), cfg.repeat)
+        timed: dict[str, Callable[[Cell, Cell], Any]] = {
+            "caplan": ours,
+            "caplan_astar": _query(prepared, "astar"),
+        }
         for peer, (finder, same_model, _) in PEERS.items():
             pure = peer in ("python_pathfinding", "networkx")
             if pure and walls.size > PURE_PYTHON_MAX_CELLS:
@@ -243,8 +270,14 @@ def run(cfg: Config) -> dict[str, Any]:
                 if same_model and not math.isclose(theirs, mine, rel_tol=1e-9, abs_tol=1e-9):
                     problems.append(f"{name} {s}->{g}: {peer} {theirs:.6f} != caplan {mine:.6f}")
             row["length"][peer] = total
-            row["ms"][peer] = median_ms(batch(query), 1 if pure else cfg.repeat)
-            row["ratio"][peer] = ratio(row["ms"]["caplan"], row["ms"][peer])
+            if pure:  # seconds per run: once, on its own
+                row["ms"][peer] = median_ms(_batch(query, queries, 1), 1)
+            else:
+                timed[peer] = query
+        row["ms"].update(_interleaved_ms(timed, queries, cfg.repeat))
+        for peer in PEERS:
+            if row["ms"].get(peer) is not None:
+                row["ratio"][peer] = ratio(row["ms"]["caplan"], row["ms"][peer])
         rows.append(row)
     notes = {peer: note for peer, (_, _, note) in PEERS.items()}
     return {"rows": rows, "problems": problems, "peer_notes": notes}

@@ -440,9 +440,8 @@ def static_query(
     and ``fbuf`` (3 cells) are the map's buffers; ``gen`` (>= 1, new per query) makes their old
     entries stale. No path: an empty (0, 2) array and length inf.
     """
-    none = np.empty((0, 2), dtype=np.int64)
     if free[s] == 0 or free[goal] == 0:
-        return none, _INF, 0
+        return np.empty((0, 2), dtype=np.int64), _INF, 0
     cutting = (flags & 1) != 0
     cells = free.shape[0]
     state = ibuf[0]
@@ -474,7 +473,7 @@ def static_query(
         dg = lm[goal * k + i]
         ds = lm[s * k + i]
         if (dg == _INF) != (ds == _INF):
-            return none, _INF, 0
+            return np.empty((0, 2), dtype=np.int64), _INF, 0
         if dg != _INF:
             act[na] = i
             lg[na] = dg
@@ -494,7 +493,7 @@ def static_query(
     else:
         found, expanded = _astar(free, pwidth, cutting, goal, heur, bufs, open_, 1)
     if not found:
-        return none, _INF, expanded
+        return np.empty((0, 2), dtype=np.int64), _INF, expanded
     return trace_path(parent, s, goal, pwidth, pad), g[goal], expanded
 
 

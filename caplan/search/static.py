@@ -13,8 +13,7 @@ the default 4); ``landmarks=0`` skips them, as ``shortest_path`` (one query) doe
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -42,8 +41,9 @@ _MAX_GEN = 2**30 - 2  # the state marks are 2 gen and 2 gen + 1, in int32
 _INF = float("inf")
 
 
-@dataclass(frozen=True)
-class StaticPath:
+class StaticPath(NamedTuple):
+    """One query's answer (a named tuple: immutable, and cheap to make on tiny maps)."""
+
     cells: IntArray | None  # (n, 2) of (x, y), start first; None when unreachable
     length: float  # inf when unreachable
     expanded: int
@@ -83,7 +83,12 @@ class StaticMap:
         )
         self.landmarks = count
         self.prefers_jps = _prefers_jps(walls)
-        self._flags = int(corner_cutting)
+        cut, jps = int(corner_cutting), 2  # the kernel's flag bits
+        self._flags = {
+            "auto": cut | (jps if self.prefers_jps else 0),
+            "jps": cut | jps,
+            "astar": cut,
+        }
 
     def path(
         self,
@@ -100,12 +105,7 @@ class StaticMap:
             raise ValueError(f"start [{sx}, {sy}] is outside the {width}x{height} map")
         if not (0 <= gx < width and 0 <= gy < height):
             raise ValueError(f"goal [{gx}, {gy}] is outside the {width}x{height} map")
-        if method == "auto":
-            jps = self.prefers_jps
-        elif method in ("jps", "astar"):
-            jps = method == "jps"
-        else:
-            raise ValueError(f"method must be 'auto', 'jps' or 'astar', got {method!r}")
+        flags = self._flags[method] if method in self._flags else _bad_method(method)
         pwidth = self._pwidth
         with self._lock:
             gen = self._gen
@@ -117,7 +117,7 @@ class StaticMap:
             cells, length, expanded = static_query(
                 self._free,
                 pwidth,
-                self._flags | (2 if jps else 0),
+                flags,
                 (sy + 1) * pwidth + sx + 1,
                 (gy + 1) * pwidth + gx + 1,
                 self._lm,
@@ -129,6 +129,10 @@ class StaticMap:
         if length == _INF:
             return StaticPath(None, _INF, expanded)
         return StaticPath(cells, length, expanded)
+
+
+def _bad_method(method: str) -> int:
+    raise ValueError(f"method must be 'auto', 'jps' or 'astar', got {method!r}")
 
 
 def _landmark_count(walls: BoolGrid) -> int:
