@@ -2,7 +2,8 @@
 
 ``search_cells`` and ``search_labels`` are the searches every planner stands on (see
 ``caplan.search.cells``); ``padded_grid`` builds the form of the field they read, once per
-version of the field. The compiled kernels (``astar``, ``jps``) are private to this package.
+version of the field. The compiled kernels (``astar``, ``jps``; ``compact``, the static map's)
+are private to this package.
 """
 
 from caplan.search.cells import (
