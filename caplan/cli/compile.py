@@ -34,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     _jit.prefer_numba()  # the signatures to build are the ones numba compiles now
     warm_up()
+    _static_queries()
     # Only caplan's own: the build is checked against caplan's sources, not a plugin's.
     ours = [
         k for k in _jit.all_kernels() if k.dispatcher is not None and k.key.startswith("caplan.")
@@ -45,6 +46,21 @@ def run(args: argparse.Namespace) -> int:
         + (f" ({len(built.skipped)} signatures not exportable)" if built.skipped else "")
     )
     return 0
+
+
+def _static_queries() -> None:
+    """Every kernel of ``caplan.static.StaticMap`` (the service's warm-up plans none)."""
+    import numpy as np
+
+    from caplan.static import StaticMap
+
+    walls = np.zeros((4, 5), dtype=np.bool_)
+    walls[1, 1:4] = True
+    for cutting in (False, True):
+        for landmarks in (0, 2):
+            grid = StaticMap(walls, corner_cutting=cutting, landmarks=landmarks)
+            for method in ("auto", "astar", "jps"):
+                grid.path((0, 0), (4, 3), method=method)
 
 
 def _check() -> int:
