@@ -16,7 +16,14 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
-from caplan.plugin import MultiPlannerPlugin, ObstacleView, Proposal, Situation, plugin_call
+from caplan.plugin import (
+    MultiPlannerPlugin,
+    ObstacleView,
+    Proposal,
+    Situation,
+    move_offsets,
+    plugin_call,
+)
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
@@ -271,10 +278,11 @@ def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, i
     if tuple(int(v) for v in path[0]) != situation.position:
         return f"path starts at {path[0].tolist()}, not at the robot {list(situation.position)}"
     height, width = shape
-    outside = (path[:, 0] < 0) | (path[:, 0] >= width) | (path[:, 1] < 0) | (path[:, 1] >= height)
-    if outside.any():
+    if path.min() < 0 or path[:, 0].max() >= width or path[:, 1].max() >= height:
+        x, y = path[:, 0], path[:, 1]
+        outside = (x < 0) | (x >= width) | (y < 0) | (y >= height)
         return f"path leaves the grid at {path[int(np.argmax(outside))].tolist()}"
-    bad = _bad_move(np.diff(path, axis=0), situation.moves)
+    bad = _bad_move(path[1:] - path[:-1], situation.moves)
     if bad is not None:
         return f"path moves from {path[bad].tolist()} to {path[bad + 1].tolist()}: not a robot move"
     if len(path) < 2 or proposal.step < 1:  # the robot is not at the goal: nothing would happen
@@ -286,8 +294,9 @@ def _bad_move(steps: IntArray, moves: Moves) -> int | None:
     """Index of the first step that is neither a wait nor one of ``moves``, or None."""
     if len(steps) == 0:
         return None
-    allowed = np.vstack([moves.offsets, np.zeros((1, 2), dtype=np.int64)])
+    allowed = move_offsets(moves)
     ok = (steps[:, None, :] == allowed[None, :, :]).all(axis=2).any(axis=1)
+    ok |= ~steps.any(axis=1)  # a wait
     return None if ok.all() else int(np.argmin(ok))
 
 

@@ -68,6 +68,7 @@ __all__ = [
     "StepDecision",
     "StepPolicyPlugin",
     "check_planner_kind",
+    "move_offsets",
     "offset_lengths",
     "plugin_call",
     "step_context",
@@ -347,6 +348,23 @@ class Situation:
         )  # fmt: skip
 
 
+def move_offsets(moves: Moves) -> IntArray:
+    """``moves.offsets`` (n, 2), read only, built once per ``Moves`` rather than at every call
+    (a plan keeps one ``Moves``; each replan asks for its offsets again)."""
+    known = _MOVE_OFFSETS.get(id(moves))
+    if known is not None and known[0] is moves:
+        return known[1]
+    offsets = moves.offsets
+    offsets.setflags(write=False)
+    if len(_MOVE_OFFSETS) > 256:
+        _MOVE_OFFSETS.clear()
+    _MOVE_OFFSETS[id(moves)] = (moves, offsets)
+    return offsets
+
+
+_MOVE_OFFSETS: dict[int, tuple[Moves, IntArray]] = {}
+
+
 def step_context(situation: Situation, path: IntArray) -> StepContext:
     """The step policy's view of ``situation`` with the robot's current plan ``path``."""
     return StepContext(
@@ -357,7 +375,7 @@ def step_context(situation: Situation, path: IntArray) -> StepContext:
         obstacles=situation.obstacles,
         occupancy=situation.field,
         hazard_occupancy=situation.hazard_field,
-        robot_offsets=situation.moves.offsets,
+        robot_offsets=move_offsets(situation.moves).copy(),  # the policy's own, as before
         max_time=situation.max_time,
     )
 

@@ -23,6 +23,7 @@ from caplan.result import AgentConflict, Collision, Verified
 from caplan.scenario import Cell
 
 __all__ = [
+    "SHORT_TRAJECTORY",
     "CheckedPairs",
     "Fields",
     "agent_conflicts",
@@ -31,6 +32,7 @@ __all__ = [
     "illegal_move",
     "interval_margins",
     "min_margin",
+    "short_min_margin",
     "verify",
     "verify_fleet",
     "verify_members",
@@ -50,21 +52,30 @@ class CheckedPairs:
 
 
 def checked_pairs(trajectory: Sequence[Cell], corner_cutting: bool) -> CheckedPairs:
-    """Every (t, c) the rules check for ``trajectory`` (vectorised: paths can be long)."""
+    """Every (t, c) the rules check for ``trajectory`` (vectorised: paths can be long).
+
+    Laid out as a (time, 3) table - the cell stood on, the x-side, the y-side - and read row by
+    row where a pair exists: that is the report order, with no sort.
+    """
     pts = np.asarray(trajectory, dtype=np.int64).reshape(-1, 2)
-    times = np.arange(len(pts), dtype=np.int64)
-    t_parts, x_parts, y_parts = [times], [pts[:, 0]], [pts[:, 1]]
-    if not corner_cutting and len(pts) > 1:
-        step = np.diff(pts, axis=0)
-        diag = np.flatnonzero((np.abs(step[:, 0]) == 1) & (np.abs(step[:, 1]) == 1))
-        prev = pts[diag]
-        t_parts += [diag + 1, diag + 1]
-        x_parts += [prev[:, 0] + step[diag, 0], prev[:, 0]]
-        y_parts += [prev[:, 1], prev[:, 1] + step[diag, 1]]
-    t = np.concatenate(t_parts)
-    kind = np.concatenate([np.full(len(p), i, dtype=np.int64) for i, p in enumerate(t_parts)])
-    order = np.lexsort((kind, t))
-    return CheckedPairs(t[order], np.concatenate(x_parts)[order], np.concatenate(y_parts)[order])
+    n = len(pts)
+    times = np.arange(n, dtype=np.int64)
+    if corner_cutting or n < 2:
+        return CheckedPairs(times, pts[:, 0].copy(), pts[:, 1].copy())
+    step = pts[1:] - pts[:-1]
+    diag = (np.abs(step[:, 0]) == 1) & (np.abs(step[:, 1]) == 1)
+    if not diag.any():
+        return CheckedPairs(times, pts[:, 0].copy(), pts[:, 1].copy())
+    xs = np.empty((n, 3), dtype=np.int64)
+    ys = np.empty((n, 3), dtype=np.int64)
+    xs[:, 0], ys[:, 0] = pts[:, 0], pts[:, 1]
+    # Into t by a unit diagonal from (px, py) to (x, y): the x-side (x, py), the y-side (px, y).
+    xs[1:, 1], ys[1:, 1] = pts[1:, 0], pts[:-1, 1]
+    xs[1:, 2], ys[1:, 2] = pts[:-1, 0], pts[1:, 1]
+    keep = np.ones((n, 3), dtype=np.bool_)
+    keep[0, 1:] = False
+    keep[1:, 1] = keep[1:, 2] = diag
+    return CheckedPairs(np.repeat(times, 3).reshape(n, 3)[keep], xs[keep], ys[keep])
 
 
 Fields = IntArray | Sequence[IntArray] | MemberFields
@@ -123,10 +134,35 @@ def first_collision(
     return _collisions(_times_at(pairs, _stacked(true_field)), pairs)[0]
 
 
+# Below this many cells a plain loop beats numpy's per-call cost (a replan executes a few moves).
+SHORT_TRAJECTORY = 48
+
+
 def min_margin(trajectory: Sequence[Cell], fields: Fields, corner_cutting: bool) -> int | None:
     """``verified.min_margin`` of ``trajectory`` against one field or a stack of member fields."""
+    if isinstance(fields, np.ndarray) and fields.ndim == 2 and len(trajectory) <= SHORT_TRAJECTORY:
+        return short_min_margin(trajectory, fields, corner_cutting)
     pairs = checked_pairs(trajectory, corner_cutting)
     return _least_margin(_times_at(pairs, _stacked(fields)), pairs)
+
+
+def short_min_margin(
+    trajectory: Sequence[Cell], field: IntArray, corner_cutting: bool
+) -> int | None:
+    """``min_margin`` against one field, pair by pair in Python (for short trajectories)."""
+    height, width = field.shape
+    least: int | None = None
+    px = py = 0
+    for t, (x, y) in enumerate(trajectory):
+        cells = [(int(x), int(y))]
+        if t > 0 and not corner_cutting and abs(x - px) == 1 and abs(y - py) == 1:
+            cells += [(int(x), int(py)), (int(px), int(y))]
+        for cx, cy in cells:
+            occupied = field.item(cy, cx) if 0 <= cx < width and 0 <= cy < height else 0
+            if occupied < NEVER and (least is None or occupied - t - 1 < least):
+                least = occupied - t - 1
+        px, py = x, y
+    return least
 
 
 def interval_margins(

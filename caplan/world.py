@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,9 @@ __all__ = [
     "learn_arrivals",
     "neighborhood_offsets",
 ]
+
+_K = TypeVar("_K")
+_V = TypeVar("_V")
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -559,8 +562,36 @@ def build_neighborhood(registry: Registry, spec: PluginSpec, where: str) -> Neig
     )
 
 
+# Checked offsets of neighbourhoods that declare ``pure_offsets``, by (class, parameters):
+# every request names the same few, and np.unique is the dearest part of compiling a small one.
+_CHECKED_OFFSETS: dict[tuple[type, str], IntArray] = {}
+_CACHE_SIZE = 256
+
+
+def _remember(cache: dict[_K, _V], key: _K, value: _V) -> _V:
+    """Put ``value`` in a bounded cache (emptied when full: the keys in use come back)."""
+    if len(cache) >= _CACHE_SIZE:
+        cache.clear()
+    cache[key] = value
+    return value
+
+
 def neighborhood_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
-    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats."""
+    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats.
+
+    For a plugin with ``pure_offsets`` the check runs once per parameters; each caller still
+    gets an array of its own (a copy), as if the plugin had been asked.
+    """
+    if not getattr(plugin, "pure_offsets", False):
+        return _checked_offsets(plugin, where)
+    key = (type(plugin), repr(plugin.params))
+    cached = _CHECKED_OFFSETS.get(key)
+    if cached is None:
+        cached = _remember(_CHECKED_OFFSETS, key, _checked_offsets(plugin, where))
+    return cached.copy()
+
+
+def _checked_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
     with plugin_call(plugin, "offsets", field=where):
         raw = np.asarray(plugin.offsets())
     name = plugin.name
@@ -778,10 +809,28 @@ def _check_admissible(
         )
 
 
+_BuiltinHeuristics = tuple[tuple[str, type[HeuristicPlugin]], ...]
+# The tightest built-in for (the built-ins, the moves, their costs): the same few every request.
+_TIGHTEST: dict[tuple[_BuiltinHeuristics, bytes, bytes], tuple[int, float]] = {}
+
+
 def _tightest_builtin(
     registry: Registry, moves: Moves, costs: FloatArray
 ) -> tuple[HeuristicPlugin, str, float]:
-    best: tuple[float, str, HeuristicPlugin, float] | None = None
+    builtins = _builtin_heuristics(registry)
+    offsets = moves.offsets
+    key = (builtins, offsets.tobytes(), np.asarray(costs, dtype=np.float64).tobytes())
+    chosen = _TIGHTEST.get(key)
+    if chosen is None:
+        chosen = _remember(_TIGHTEST, key, _tightest_of(builtins, offsets, costs))
+    index, scale = chosen
+    name, cls = builtins[index]
+    return cls(), name, scale
+
+
+def _builtin_heuristics(registry: Registry) -> _BuiltinHeuristics:
+    """The built-in heuristics of ``registry``: (name, class), in entry order."""
+    out: list[tuple[str, type[HeuristicPlugin]]] = []
     for entry in registry.group("caplan.heuristics"):
         if (
             entry.entry.group != "caplan.heuristics"
@@ -789,15 +838,25 @@ def _tightest_builtin(
             or entry.entry.distribution != BUILTIN_DISTRIBUTION
         ):
             continue
-        plugin = cast(HeuristicPlugin, entry.cls())
-        factor = plugin.admissibility_factor(moves.offsets, costs)
+        out.append((entry.entry.name, cast(type[HeuristicPlugin], entry.cls)))
+    return tuple(out)
+
+
+def _tightest_of(
+    builtins: _BuiltinHeuristics, offsets: IntArray, costs: FloatArray
+) -> tuple[int, float]:
+    """The place and scale of the built-in with the largest estimates once scaled admissible."""
+    best: tuple[float, int, float] | None = None
+    for index, (_, cls) in enumerate(builtins):
+        plugin = cls()
+        factor = plugin.admissibility_factor(offsets, costs)
         scale = 1.0 / factor if factor > 1.0 else 1.0
         tight = float(np.sum(plugin.estimate(_SAMPLE[0], _SAMPLE[1]))) * scale
         if best is None or tight > best[0] + 1e-9:
-            best = (tight, entry.entry.name, plugin, scale)
+            best = (tight, index, scale)
     if best is None:
         raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
-    return best[2], best[1], best[3]
+    return best[1], best[2]
 
 
 def learn_arrivals(

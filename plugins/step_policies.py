@@ -26,9 +26,9 @@ the covered one may hold at t lies in the cells the other one surely holds at t.
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -84,28 +84,47 @@ def _orient(
     return np.sign((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
 
 
+# Segment tests per block of polyline pieces: pairs x pieces stays small in memory.
+_BLOCK = 1 << 16
+
+
 def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.NDArray[np.bool_]:
-    """For segments ``a[k]-b[k]`` (arrays of shape (n, 2)): does each touch the polyline?"""
+    """For segments ``a[k]-b[k]`` (arrays of shape (n, 2)): does each touch the polyline?
+
+    Every segment against every piece of the polyline at once (a piece per column), in blocks of
+    pieces, rather than a Python loop over the pieces.
+    """
     hit = np.zeros(len(a), dtype=np.bool_)
     if len(polyline) < 2 or len(a) == 0:
         return hit
-    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
-    for (px, py), (qx, qy) in itertools.pairwise(polyline):
-        o1 = _orient(ax, ay, bx, by, px, py)
-        o2 = _orient(ax, ay, bx, by, qx, qy)
-        o3 = _orient(px, py, qx, qy, ax, ay)
-        o4 = _orient(px, py, qx, qy, bx, by)
-        proper = (o1 * o2 <= 0) & (o3 * o4 <= 0)
-        # Collinear pieces need their projections to overlap as well.
-        collinear = (o1 == 0) & (o2 == 0)
-        overlap = (
-            (np.minimum(ax, bx) <= max(px, qx))
-            & (min(px, qx) <= np.maximum(ax, bx))
-            & (np.minimum(ay, by) <= max(py, qy))
-            & (min(py, qy) <= np.maximum(ay, by))
-        )
-        hit |= proper & (~collinear | overlap)
+    ax, ay, bx, by = (v[:, None] for v in (a[:, 0], a[:, 1], b[:, 0], b[:, 1]))
+    per_block = max(1, _BLOCK // len(a))
+    for lo in range(0, len(polyline) - 1, per_block):
+        piece = polyline[lo : lo + per_block + 1]
+        hit |= _touches(ax, ay, bx, by, piece[:-1], piece[1:]).any(axis=1)
     return hit
+
+
+def _touches(
+    ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray, p: FloatArray, q: FloatArray
+) -> npt.NDArray[np.bool_]:
+    """(segments, pieces): does segment a-b (columns of shape (n, 1)) touch piece p-q?"""
+    px, py, qx, qy = p[None, :, 0], p[None, :, 1], q[None, :, 0], q[None, :, 1]
+    o1 = _orient(ax, ay, bx, by, px, py)
+    o2 = _orient(ax, ay, bx, by, qx, qy)
+    o3 = _orient(px, py, qx, qy, ax, ay)
+    o4 = _orient(px, py, qx, qy, bx, by)
+    proper = (o1 * o2 <= 0) & (o3 * o4 <= 0)
+    # Collinear pieces need their projections to overlap as well.
+    collinear = (o1 == 0) & (o2 == 0)
+    overlap = (
+        (np.minimum(ax, bx) <= np.maximum(px, qx))
+        & (np.minimum(px, qx) <= np.maximum(ax, bx))
+        & (np.minimum(ay, by) <= np.maximum(py, qy))
+        & (np.minimum(py, qy) <= np.maximum(ay, by))
+    )
+    touches: npt.NDArray[np.bool_] = proper & (~collinear | overlap)
+    return touches
 
 
 @functools.lru_cache(maxsize=64)
@@ -119,6 +138,15 @@ def _cells(steps: int, reach_sq: int) -> float:
     # sqrt(steps^2 * reach^2) from one exact integer: Moore range 2 for n steps and Moore range 1
     # for 2n steps then give the very same float, not two roundings of one value.
     return math.sqrt(steps * steps * reach_sq)
+
+
+def _speed(rate: Fraction, reach_sq: int) -> float:
+    """sqrt(rate^2 * reach^2), the square as one exact ratio of integers (what float() of the
+    Fraction gives: int / int rounds correctly) without slow Fraction arithmetic."""
+    if not isinstance(rate, Fraction):
+        return math.sqrt(rate * rate * reach_sq)
+    p, q = rate.numerator, rate.denominator
+    return math.sqrt((p * p * reach_sq) / (q * q))
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,7 +170,7 @@ class Front:
             reserve = _cells(view.max_extent - rings, reach_sq)
         return cls(
             view=view,
-            speed=math.sqrt(view.rate * view.rate * reach_sq),
+            speed=_speed(view.rate, reach_sq),
             extent=view.seed_radius + _cells(rings, reach_sq),
             reserve=reserve,
             delay=when - t,
@@ -247,6 +275,8 @@ def _drop_covered(fronts: list[Front], t: int, ctx: StepContext) -> list[Front]:
     # a cover must hold) lies in i's disc. Only those pairs are worth a spread.
     may = (speed[:, None] > speed[None, :]) & (gap <= extent[:, None]) & exists[:, None]
     may &= exists[None, :]
+    if not may.any():  # no pair worth a spread: nothing to set up
+        return fronts
     cover = _Coverage(ctx, fronts, t)
     return [
         j
