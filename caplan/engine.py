@@ -129,10 +129,10 @@ class _Run:
                 len(proposal.path) - 1,
                 int(min(self.next_event_time() - self.t, 2**62)),
             )
-            self._record(proposal, executed)
+            cells = self._record(proposal, executed)
             self._check_deadline()
             self.remaining_plan = proposal.path[executed:]
-            collided = self._execute(proposal.path[1 : executed + 1])
+            collided = self._execute(cells[1 : executed + 1])
             self._check_deadline()
             if collided:
                 status = "collision"
@@ -158,7 +158,8 @@ class _Run:
             self._check_deadline()
         return out
 
-    def _record(self, proposal: Proposal, executed: int) -> None:
+    def _record(self, proposal: Proposal, executed: int) -> list[Cell]:
+        """Record the interval; returns its plan as cells (what the robot then executes)."""
         plan = [] if proposal.path is None else self._as_cells(proposal.path)
         # model_construct: the data is ours and already typed; validating a 10^5-cell plan would
         # hold the GIL for a good part of a second and stall the service's event loop.
@@ -176,6 +177,7 @@ class _Run:
         self.intervals.append(interval)
         if self.on_interval is not None:
             self.on_interval(interval)
+        return plan
 
     def _planned_margin(self, plan: list[Cell], executed: int) -> int | None:
         """The least margin of the moves to execute, on the field the planner knew (unshifted:
@@ -185,8 +187,9 @@ class _Run:
         own = min_margin(plan[: executed + 1], self.known_field, self.world.corner_cutting)
         return None if own is None else own - self.t + self.world.margin
 
-    def _execute(self, moves: IntArray) -> bool:
-        """Move the robot through the true world; True if it is hit."""
+    def _execute(self, moves: list[Cell]) -> bool:
+        """Move the robot through the true world; True if it is hit. ``moves`` are Python
+        ints (the recorded plan): numpy scalars would cost more than the checks themselves."""
         truth = self.world.true_field
         corner_cutting = self.world.corner_cutting
         for i, (x, y) in enumerate(moves):
@@ -194,11 +197,11 @@ class _Run:
                 self._check_deadline()
             px, py = self.pos
             self.t += 1
-            self.pos = (int(x), int(y))
+            self.pos = (x, y)
             self.trajectory.append(self.pos)
-            hit = truth[self.pos[1], self.pos[0]] <= self.t
+            hit = truth.item(y, x) <= self.t
             if not corner_cutting and abs(x - px) == 1 and abs(y - py) == 1:
-                hit = hit or truth[py, x] <= self.t or truth[y, px] <= self.t
+                hit = hit or truth.item(py, x) <= self.t or truth.item(y, px) <= self.t
             if hit:
                 return True
             if self.pos == self.goal:
@@ -290,10 +293,17 @@ def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, i
     return None
 
 
+_FEW_STEPS = 32
+
+
 def _bad_move(steps: IntArray, moves: Moves) -> int | None:
     """Index of the first step that is neither a wait nor one of ``moves``, or None."""
     if len(steps) == 0:
         return None
+    if len(steps) <= _FEW_STEPS:  # a set of moves beats numpy's cost per call on a few steps
+        moves_or_wait = {(0, 0), *map(tuple, move_offsets(moves).tolist())}
+        taken = map(tuple, steps.tolist())
+        return next((i for i, step in enumerate(taken) if step not in moves_or_wait), None)
     allowed = move_offsets(moves)
     ok = (steps[:, None, :] == allowed[None, :, :]).all(axis=2).any(axis=1)
     ok |= ~steps.any(axis=1)  # a wait

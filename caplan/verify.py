@@ -33,6 +33,7 @@ __all__ = [
     "interval_margins",
     "min_margin",
     "short_min_margin",
+    "short_verdict",
     "verify",
     "verify_fleet",
     "verify_members",
@@ -150,8 +151,17 @@ def short_min_margin(
     trajectory: Sequence[Cell], field: IntArray, corner_cutting: bool
 ) -> int | None:
     """``min_margin`` against one field, pair by pair in Python (for short trajectories)."""
+    return short_verdict(trajectory, field, corner_cutting)[1]
+
+
+def short_verdict(
+    trajectory: Sequence[Cell], field: IntArray, corner_cutting: bool
+) -> tuple[Collision | None, int | None]:
+    """The first collision and the least margin against one field (height, width), pair by
+    pair in Python: for short trajectories numpy's cost per call is more than the work."""
     height, width = field.shape
     least: int | None = None
+    hit: Collision | None = None
     px = py = 0
     for t, (x, y) in enumerate(trajectory):
         cells = [(int(x), int(y))]
@@ -161,8 +171,18 @@ def short_min_margin(
             occupied = field.item(cy, cx) if 0 <= cx < width and 0 <= cy < height else 0
             if occupied < NEVER and (least is None or occupied - t - 1 < least):
                 least = occupied - t - 1
+            if hit is None and occupied <= t:
+                hit = Collision(time=t, cell=(cx, cy), member=0)
         px, py = x, y
-    return least
+    return hit, least
+
+
+def _single_field(fields: IntArray | MemberFields) -> IntArray | None:
+    """The one member's field (height, width) when that is all there is, else None."""
+    if isinstance(fields, MemberFields):
+        alone = fields.members == 1 and not fields.obstacles and not fields.hazards
+        return fields.base.reshape(fields.shape) if alone else None
+    return fields[0] if fields.ndim == 3 and fields.shape[0] == 1 else None
 
 
 def interval_margins(
@@ -199,6 +219,10 @@ def _member_verdict(
     trajectory: Sequence[Cell], fields: IntArray | MemberFields, corner_cutting: bool
 ) -> tuple[list[Collision | None], int | None]:
     """Each member's first collision and the least margin, of one trajectory."""
+    single = _single_field(fields)
+    if single is not None and len(trajectory) <= SHORT_TRAJECTORY:
+        hit, least = short_verdict(trajectory, single, corner_cutting)
+        return [hit], least
     pairs = checked_pairs(trajectory, corner_cutting)
     times_at = _times_at(pairs, fields)
     return _collisions(times_at, pairs), _least_margin(times_at, pairs)

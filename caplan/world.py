@@ -178,6 +178,8 @@ class World:
     max_time: int
     fleet: Fleet | None = None
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
+    # The heuristic's kernel form, asked once per plan (a declaration, not a per-goal answer).
+    _in_kernel: list[KernelHeuristic | None] = field(default_factory=list, repr=False)
 
     # The fields' arrays under their usual names (every caller reads them).
     @property
@@ -227,13 +229,17 @@ class World:
     def search_heuristic(self, goal: Cell) -> FloatArray | KernelHeuristic:
         """What the searches take: a norm the kernels compute (declared by the plugin's
         ``kernel_form``), else the plugin's estimate as an array over the grid."""
+        if not self._in_kernel:
+            self._in_kernel.append(self._kernel_heuristic())
+        in_kernel = self._in_kernel[0]
+        return in_kernel if in_kernel is not None else self.heuristic_to(goal)
+
+    def _kernel_heuristic(self) -> KernelHeuristic | None:
         with plugin_call(self.heuristic, "kernel_form", field="planner.heuristic"):
             form = self.heuristic.kernel_form()
-        if form is not None:
-            in_kernel = KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
-            if in_kernel is not None:
-                return in_kernel
-        return self.heuristic_to(goal)
+        if form is None:
+            return None
+        return KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
 
     def heuristic_to(self, goal: Cell) -> FloatArray:
         """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility.
@@ -613,6 +619,28 @@ def _checked_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
     return offsets
 
 
+def _seed_on_grid(cells: list[Cell], walls: BoolGrid, where: str) -> IntArray:
+    """The seed cells as an (n, 2) array, each checked to be on the grid (all at once: a seed
+    may have thousands of cells); the first one outside is the error."""
+    height, width = walls.shape
+    try:
+        seed = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    except OverflowError:  # beyond int64: surely outside; a loop names the first such cell
+        first = next(i for i, cell in enumerate(cells) if not _inside(cell, walls))
+    else:
+        xs, ys = seed[:, 0], seed[:, 1]
+        outside = np.flatnonzero((xs < 0) | (xs >= width) | (ys < 0) | (ys >= height))
+        if not len(outside):
+            return seed
+        first = int(outside[0])
+    cell = cells[first]
+    raise ScenarioError(
+        f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
+        field=f"{where}.cells[{first}]",
+        code="OUTSIDE_GRID",
+    )
+
+
 def compile_obstacle(
     obstacle: Obstacle,
     walls: BoolGrid,
@@ -620,14 +648,7 @@ def compile_obstacle(
     hoods: _Neighborhoods,
     appears_at: int | None = None,
 ) -> ObstacleModel:
-    height, width = walls.shape
-    for i, cell in enumerate(obstacle.cells):
-        if not _inside(cell, walls):
-            raise ScenarioError(
-                f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
-                field=f"{where}.cells[{i}]",
-                code="OUTSIDE_GRID",
-            )
+    seed = _seed_on_grid(obstacle.cells, walls, where)
     assert obstacle.id is not None  # Scenario fills every id
     hood, offsets = hoods.get(obstacle.neighborhood, f"{where}.neighborhood")
     # In an ensemble the model stands for its fastest, earliest member (what a step policy
@@ -636,7 +657,7 @@ def compile_obstacle(
     times = obstacle.appears_at if isinstance(obstacle.appears_at, list) else [obstacle.appears_at]
     return ObstacleModel(
         id=obstacle.id,
-        seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
+        seed=seed,
         rate=max(rate_fraction(r) for r in rates),
         neighborhood=hood,
         appears_at=min(times) if appears_at is None else appears_at,

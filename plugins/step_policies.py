@@ -26,6 +26,7 @@ the covered one may hold at t lies in the cells the other one surely holds at t.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 from fractions import Fraction
@@ -86,6 +87,8 @@ def _orient(
 
 # Segment tests per block of polyline pieces: pairs x pieces stays small in memory.
 _BLOCK = 1 << 16
+# Up to this many segment-piece tests, plain Python is faster than numpy's per-call cost.
+_FEW = 64
 
 
 def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.NDArray[np.bool_]:
@@ -97,12 +100,49 @@ def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.ND
     hit = np.zeros(len(a), dtype=np.bool_)
     if len(polyline) < 2 or len(a) == 0:
         return hit
+    if len(a) * (len(polyline) - 1) <= _FEW:
+        return np.array(_few_cross(a.tolist(), b.tolist(), polyline.tolist()), dtype=np.bool_)
     ax, ay, bx, by = (v[:, None] for v in (a[:, 0], a[:, 1], b[:, 0], b[:, 1]))
     per_block = max(1, _BLOCK // len(a))
     for lo in range(0, len(polyline) - 1, per_block):
         piece = polyline[lo : lo + per_block + 1]
         hit |= _touches(ax, ay, bx, by, piece[:-1], piece[1:]).any(axis=1)
     return hit
+
+
+def _few_cross(
+    a: list[list[float]], b: list[list[float]], polyline: list[list[float]]
+) -> list[bool]:
+    """``segments_cross`` in Python floats (the same IEEE arithmetic), for few tests: numpy's
+    cost per call is more than the tests themselves then."""
+    pieces = list(itertools.pairwise(polyline))
+    return [
+        any(_touch(ax, ay, bx, by, p, q) for p, q in pieces)
+        for (ax, ay), (bx, by) in zip(a, b, strict=True)
+    ]
+
+
+def _sign(v: float) -> int:
+    return (v > 0) - (v < 0)
+
+
+def _touch(ax: float, ay: float, bx: float, by: float, p: list[float], q: list[float]) -> bool:
+    (px, py), (qx, qy) = p, q
+    o1 = _sign((bx - ax) * (py - ay) - (by - ay) * (px - ax))
+    o2 = _sign((bx - ax) * (qy - ay) - (by - ay) * (qx - ax))
+    o3 = _sign((qx - px) * (ay - py) - (qy - py) * (ax - px))
+    o4 = _sign((qx - px) * (by - py) - (qy - py) * (bx - px))
+    if o1 * o2 > 0 or o3 * o4 > 0:
+        return False
+    if o1 != 0 or o2 != 0:
+        return True
+    # Collinear pieces need their projections to overlap as well.
+    return (
+        min(ax, bx) <= max(px, qx)
+        and min(px, qx) <= max(ax, bx)
+        and min(ay, by) <= max(py, qy)
+        and min(py, qy) <= max(ay, by)
+    )
 
 
 def _touches(
@@ -227,7 +267,7 @@ def _goal_bound(ctx: StepContext) -> float:
     """The fewest steps the robot needs to the goal: predicting further only closes cells it
     will have left (the paper's "best case")."""
     (rx, ry), (gx, gy) = ctx.position, ctx.goal
-    reach = float(np.max(np.abs(ctx.robot_offsets)))
+    reach = float(max(abs(v) for v in np.asarray(ctx.robot_offsets).ravel().tolist()))
     return max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
 
 
@@ -266,23 +306,44 @@ def _drop_covered(fronts: list[Front], t: int, ctx: StepContext) -> list[Front]:
     """Reduction 2: an obstacle that a faster front already covers is left to that one."""
     if len(fronts) < 2:
         return fronts
+    may = _may_cover_few(fronts, t) if len(fronts) <= _FEW_FRONTS else _may_cover(fronts, t)
+    if not any(may):  # no pair worth a spread: nothing to set up
+        return fronts
+    cover = _Coverage(ctx, fronts, t)
+    return [j for n, j in enumerate(fronts) if not any(cover(i, n) for i in may[n])]
+
+
+# Up to this many fronts the pairs are tested in Python (numpy costs more per call than that).
+_FEW_FRONTS = 6
+
+
+def _may_cover(fronts: list[Front], t: int) -> list[list[int]]:
+    """For each front j, the fronts i (ascending) that may cover it: i is faster, both exist,
+    and j's centroid (inside the hull of its seeds, which a cover must hold) lies in i's disc.
+    Only those pairs are worth a spread."""
     speed = np.array([f.speed for f in fronts])
     extent = np.array([f.extent for f in fronts])
     centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
     exists = np.array([t >= f.view.appears_at for f in fronts])
     gap = np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1))
-    # may[i, j]: i is faster, both exist, and j's centroid (inside the hull of its seeds, which
-    # a cover must hold) lies in i's disc. Only those pairs are worth a spread.
     may = (speed[:, None] > speed[None, :]) & (gap <= extent[:, None]) & exists[:, None]
     may &= exists[None, :]
-    if not may.any():  # no pair worth a spread: nothing to set up
-        return fronts
-    cover = _Coverage(ctx, fronts, t)
-    return [
-        j
-        for n, j in enumerate(fronts)
-        if not any(cover(int(i), n) for i in np.flatnonzero(may[:, n]))
-    ]
+    return [np.flatnonzero(may[:, n]).tolist() for n in range(len(fronts))]
+
+
+def _may_cover_few(fronts: list[Front], t: int) -> list[list[int]]:
+    """``_may_cover`` pair by pair, with the same float64 arithmetic (numpy's hypot)."""
+    exists = [t >= f.view.appears_at for f in fronts]
+    out: list[list[int]] = []
+    for j, b in enumerate(fronts):
+        (bx, by), mine = b.view.centroid, []
+        for i, a in enumerate(fronts):
+            if exists[i] and exists[j] and a.speed > b.speed:
+                (ax, ay) = a.view.centroid
+                if float(np.hypot(ax - bx, ay - by)) <= a.extent:
+                    mine.append(i)
+        out.append(mine)
+    return out
 
 
 class _Coverage:

@@ -22,21 +22,32 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import caplan
+from caplan import engine
 from caplan.engine import _bad_move, proposal_problem, situation_in
-from caplan.errors import PluginError
+from caplan.ensemble import MemberFields
+from caplan.errors import PluginError, ScenarioError
 from caplan.field import NEVER
-from caplan.plugin import NeighborhoodPlugin, Proposal, move_offsets, step_context
+from caplan.plugin import (
+    NeighborhoodPlugin,
+    ObstacleView,
+    Proposal,
+    move_offsets,
+    step_context,
+)
 from caplan.registry import default_registry
 from caplan.scenario import PlannerSpec
 from caplan.search import Moves
 from caplan.verify import (
     CheckedPairs,
+    _collisions,
     _least_margin,
     _stacked,
     _times_at,
     checked_pairs,
     min_margin,
     short_min_margin,
+    short_verdict,
+    verify_members,
 )
 from caplan.world import (
     _builtin_heuristics,
@@ -47,7 +58,7 @@ from caplan.world import (
 )
 from plugins import step_policies
 from plugins.neighborhoods import Custom, CustomParams, Moore, RangeParams, VonNeumann
-from plugins.step_policies import _speed, segments_cross
+from plugins.step_policies import Front, _may_cover, _may_cover_few, _speed, segments_cross
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "examples" / "quickstart.json"
 FloatArray = npt.NDArray[np.float64]
@@ -167,13 +178,17 @@ def test_segments_cross_is_the_test_of_one_segment_against_one_piece(
     a = np.array([s[0] for s in segments], dtype=np.float64).reshape(-1, 2)
     b = np.array([s[1] for s in segments], dtype=np.float64).reshape(-1, 2)
     line = np.array(polyline, dtype=np.float64).reshape(-1, 2)
-    kept, step_policies._BLOCK = step_policies._BLOCK, block  # every block size, one answer
+    expected = plain_segments_cross(a, b, line)
+    kept = step_policies._BLOCK, step_policies._FEW
     try:
-        got = segments_cross(a, b, line)
+        # numpy in blocks of every size, and the Python loop for few tests: one answer
+        for few in (0, 1 << 30):
+            step_policies._BLOCK, step_policies._FEW = block, few
+            got = segments_cross(a, b, line)
+            assert got.dtype == np.bool_ and got.shape == (len(a),)
+            assert got.tolist() == expected
     finally:
-        step_policies._BLOCK = kept
-    assert got.dtype == np.bool_ and got.shape == (len(a),)
-    assert got.tolist() == plain_segments_cross(a, b, line)
+        step_policies._BLOCK, step_policies._FEW = kept
 
 
 @cases(300)
@@ -181,6 +196,31 @@ def test_segments_cross_is_the_test_of_one_segment_against_one_piece(
 def test_a_fronts_speed_is_the_root_of_the_exact_fraction(p: int, q: int, reach: int) -> None:
     rate = Fraction(p, q)
     assert _speed(rate, reach) == math.sqrt(rate * rate * reach)
+
+
+@st.composite
+def views(draw: st.DrawFn, index: int) -> ObstacleView:
+    seed = draw(st.lists(st.tuples(st.integers(0, 12), st.integers(0, 12)), min_size=1,
+                         max_size=4, unique=True))  # fmt: skip
+    hood = draw(st.sampled_from([Moore(RangeParams(range=1)), Moore(RangeParams(range=2)),
+                                 VonNeumann(RangeParams(range=1))]))  # fmt: skip
+    return ObstacleView(
+        id=f"o{index}",
+        seed=np.array(seed, dtype=np.int64),
+        rate=Fraction(draw(st.integers(0, 6)), draw(st.integers(1, 4))),
+        offsets=hood.offsets(),
+        appears_at=draw(st.integers(0, 6)),
+        max_extent=draw(st.one_of(st.none(), st.integers(0, 5))),
+    )
+
+
+@cases(300)
+@given(st.data(), st.integers(1, 9), st.integers(0, 10))
+def test_which_fronts_may_cover_which_is_the_same_pair_by_pair(
+    data: st.DataObject, n: int, t: int
+) -> None:
+    fronts = [Front.at(data.draw(views(i)), t) for i in range(n)]
+    assert _may_cover_few(fronts, t) == _may_cover(fronts, t)
 
 
 # -- the verdict -----------------------------------------------------------------------------
@@ -211,6 +251,24 @@ def test_the_short_margin_is_the_vectorised_one(
     assert min_margin(trajectory, field, cut) == expected  # whichever path it takes
 
 
+@cases(400)
+@given(fields(), st.data(), st.booleans())
+def test_the_short_verdict_is_the_vectorised_one(
+    field: IntArray, data: st.DataObject, cut: bool
+) -> None:
+    height, width = field.shape
+    trajectory = data.draw(walks(width, height))
+    pairs = checked_pairs(trajectory, cut)
+    times_at = _times_at(pairs, _stacked(field))
+    expected = (_collisions(times_at, pairs)[0], _least_margin(times_at, pairs))
+    assert short_verdict(trajectory, field, cut) == expected
+    # A single world's verdict, as MemberFields or as one array, short or long, is the same.
+    single = MemberFields(field.shape, 1, field.reshape(-1).copy())
+    verdict = verify_members(trajectory, field, cut)
+    assert verify_members(trajectory, single, cut) == verdict
+    assert verdict.first_collision == expected[0] and verdict.min_margin == expected[1]
+
+
 # -- the engine's check of a proposal --------------------------------------------------------
 
 
@@ -221,7 +279,14 @@ def test_a_bad_move_is_the_first_step_that_is_no_move_and_no_wait(
 ) -> None:
     moves = Moves.from_offsets(np.array(offsets, dtype=np.int64), corner_cutting=cut)
     arr = np.array(steps, dtype=np.int64).reshape(-1, 2)
-    assert _bad_move(arr, moves) == plain_bad_move(arr, moves.offsets)
+    expected = plain_bad_move(arr, moves.offsets)
+    kept = engine._FEW_STEPS
+    try:
+        for few in (0, 1 << 30):  # numpy, then the set of moves: one answer
+            engine._FEW_STEPS = few
+            assert _bad_move(arr, moves) == expected
+    finally:
+        engine._FEW_STEPS = kept
 
 
 def test_move_offsets_are_the_moves_offsets_read_only_and_a_policy_gets_its_own() -> None:
@@ -317,3 +382,27 @@ def test_the_cached_heuristic_choice_is_the_tightest_builtin(
         assert (name, got_scale) == (builtins[index][0], scale)
         assert type(plugin) is builtins[index][1]
     assert choose_heuristic(spec, registry, moves, cost)[0] is not plugin  # a fresh plugin
+
+
+coordinates = st.one_of(st.integers(-2, 6), st.sampled_from([-(2**70), 2**64, 2**63 - 1]))
+
+
+@cases(200)
+@given(st.lists(st.tuples(coordinates, coordinates), min_size=1, max_size=6))
+def test_a_seed_off_the_grid_is_named_as_a_loop_over_its_cells_would(
+    cells: list[tuple[int, int]],
+) -> None:
+    sc = {
+        "grid": {"walls": ["....."] * 4},
+        "start": [0, 0],
+        "goal": [4, 3],
+        "obstacles": [{"cells": [list(c) for c in cells], "rate": 1}],
+    }
+    first = next((i for i, (x, y) in enumerate(cells) if not (0 <= x < 5 and 0 <= y < 4)), None)
+    if first is None:
+        return  # on the grid (a start on a seed is another check's error)
+    with pytest.raises(ScenarioError) as err:
+        caplan.prepare(sc)
+    x, y = cells[first]
+    assert err.value.field == f"obstacles[0].cells[{first}]"
+    assert f"seed cell [{x}, {y}] is outside the 5x4 grid" in str(err.value)
