@@ -293,7 +293,8 @@ def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, i
     return None
 
 
-_FEW_STEPS = 32
+# Up to this many steps a set lookup per step is faster than numpy's (steps x moves) compare.
+_FEW_STEPS = 256
 
 
 def _bad_move(steps: IntArray, moves: Moves) -> int | None:

@@ -69,7 +69,18 @@ class Fixed(StepPolicyPlugin):
 
 def compress_path(path: npt.NDArray[np.int64]) -> FloatArray:
     """The corners of a cell path: straight runs become one segment (fewer segments to test)."""
-    pts = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    cells = np.asarray(path).reshape(-1, 2)
+    if len(cells) <= 2 or not np.issubdtype(cells.dtype, np.integer):
+        return _corners(np.asarray(path, dtype=np.float64).reshape(-1, 2))
+    # Integer cells: the steps are exact in integers too, and far cheaper than in floats.
+    step = cells[1:] - cells[:-1]
+    keep = np.ones(len(cells), dtype=np.bool_)
+    keep[1:-1] = (step[1:] != step[:-1]).any(axis=1)
+    corners: FloatArray = cells[keep].astype(np.float64)
+    return corners
+
+
+def _corners(pts: FloatArray) -> FloatArray:
     if len(pts) <= 2:
         return pts
     step = np.diff(pts, axis=0)
@@ -267,7 +278,7 @@ def _goal_bound(ctx: StepContext) -> float:
     """The fewest steps the robot needs to the goal: predicting further only closes cells it
     will have left (the paper's "best case")."""
     (rx, ry), (gx, gy) = ctx.position, ctx.goal
-    reach = float(max(abs(v) for v in np.asarray(ctx.robot_offsets).ravel().tolist()))
+    reach = float(np.max(np.abs(ctx.robot_offsets)))
     return max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
 
 

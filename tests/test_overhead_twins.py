@@ -58,7 +58,15 @@ from caplan.world import (
 )
 from plugins import step_policies
 from plugins.neighborhoods import Custom, CustomParams, Moore, RangeParams, VonNeumann
-from plugins.step_policies import Front, _may_cover, _may_cover_few, _speed, segments_cross
+from plugins.step_policies import (
+    Front,
+    _corners,
+    _may_cover,
+    _may_cover_few,
+    _speed,
+    compress_path,
+    segments_cross,
+)
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "examples" / "quickstart.json"
 FloatArray = npt.NDArray[np.float64]
@@ -189,6 +197,20 @@ def test_segments_cross_is_the_test_of_one_segment_against_one_piece(
             assert got.tolist() == expected
     finally:
         step_policies._BLOCK, step_policies._FEW = kept
+
+
+@cases(300)
+@given(
+    st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), max_size=30),
+    st.sampled_from([np.int64, np.int32, np.uint16]),
+)
+def test_a_paths_corners_in_integers_are_its_corners_in_floats(
+    cells: list[tuple[int, int]], dtype: Any
+) -> None:
+    path = np.array([(x + 3, y + 3) for x, y in cells], dtype=dtype).reshape(-1, 2)
+    got = compress_path(path)
+    assert got.dtype == np.float64
+    assert np.array_equal(got, _corners(path.astype(np.float64)))
 
 
 @cases(300)
