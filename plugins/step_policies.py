@@ -28,6 +28,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
@@ -122,7 +123,7 @@ def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.ND
 
 
 def _few_cross(
-    a: list[list[float]], b: list[list[float]], polyline: list[list[float]]
+    a: Sequence[Sequence[float]], b: Sequence[Sequence[float]], polyline: Sequence[Sequence[float]]
 ) -> list[bool]:
     """``segments_cross`` in Python floats (the same IEEE arithmetic), for few tests: numpy's
     cost per call is more than the tests themselves then."""
@@ -137,7 +138,9 @@ def _sign(v: float) -> int:
     return (v > 0) - (v < 0)
 
 
-def _touch(ax: float, ay: float, bx: float, by: float, p: list[float], q: list[float]) -> bool:
+def _touch(
+    ax: float, ay: float, bx: float, by: float, p: Sequence[float], q: Sequence[float]
+) -> bool:
     (px, py), (qx, qy) = p, q
     o1 = _sign((bx - ax) * (py - ay) - (by - ay) * (px - ax))
     o2 = _sign((bx - ax) * (qy - ay) - (by - ay) * (qx - ax))
@@ -278,7 +281,7 @@ def _goal_bound(ctx: StepContext) -> float:
     """The fewest steps the robot needs to the goal: predicting further only closes cells it
     will have left (the paper's "best case")."""
     (rx, ry), (gx, gy) = ctx.position, ctx.goal
-    reach = float(np.max(np.abs(ctx.robot_offsets)))
+    reach = float(np.abs(ctx.robot_offsets).max())
     return max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
 
 
@@ -307,9 +310,16 @@ def _crossing_pairs(fronts: list[Front], ctx: StepContext) -> list[tuple[Front, 
     if len(fronts) < 2:
         return []
     ii, jj = _pairs(len(fronts))
-    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
     path = ctx.path if len(ctx.path) >= 2 else np.array([ctx.position, ctx.goal])
-    crossing = segments_cross(centres[ii], centres[jj], compress_path(path))
+    corners = compress_path(path)
+    if len(ii) * (len(corners) - 1) <= _FEW:  # few tests: in Python, no arrays of centres
+        pairs = list(itertools.combinations(range(len(fronts)), 2))  # triu_indices' order
+        a = [fronts[i].view.centroid for i, _ in pairs]
+        b = [fronts[j].view.centroid for _, j in pairs]
+        hits = _few_cross(a, b, corners.tolist())
+        return [(fronts[i], fronts[j]) for (i, j), hit in zip(pairs, hits, strict=True) if hit]
+    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
+    crossing = segments_cross(centres[ii], centres[jj], corners)
     return [(fronts[i], fronts[j]) for i, j in zip(ii[crossing], jj[crossing], strict=True)]
 
 

@@ -31,6 +31,7 @@ from caplan.plugin import (
     NeighborhoodPlugin,
     ObstacleView,
     Proposal,
+    StepContext,
     move_offsets,
     step_context,
 )
@@ -61,6 +62,7 @@ from plugins.neighborhoods import Custom, CustomParams, Moore, RangeParams, VonN
 from plugins.step_policies import (
     Front,
     _corners,
+    _crossing_pairs,
     _may_cover,
     _may_cover_few,
     _speed,
@@ -243,6 +245,39 @@ def test_which_fronts_may_cover_which_is_the_same_pair_by_pair(
 ) -> None:
     fronts = [Front.at(data.draw(views(i)), t) for i in range(n)]
     assert _may_cover_few(fronts, t) == _may_cover(fronts, t)
+
+
+@cases(300)
+@given(
+    st.data(),
+    st.integers(2, 7),
+    st.integers(0, 8),
+    st.lists(st.tuples(st.integers(0, 12), st.integers(0, 12)), min_size=0, max_size=12),
+)
+def test_the_crossing_pairs_are_the_same_in_python_and_in_numpy(
+    data: st.DataObject, n: int, t: int, cells: list[tuple[int, int]]
+) -> None:
+    fronts = [Front.at(data.draw(views(i)), t) for i in range(n)]
+    ctx = StepContext(
+        time=t,
+        position=(0, 0),
+        goal=(12, 7),
+        path=np.array(cells, dtype=np.int64).reshape(-1, 2),
+        obstacles=tuple(f.view for f in fronts),
+        occupancy=np.zeros((13, 13), dtype=np.int64),
+        hazard_occupancy=None,
+        robot_offsets=Moore(RangeParams(range=1)).offsets(),
+        max_time=100,
+    )
+    answers = []
+    kept = step_policies._FEW
+    try:
+        for few in (0, 1 << 30):
+            step_policies._FEW = few
+            answers.append([(a.view.id, b.view.id) for a, b in _crossing_pairs(fronts, ctx)])
+    finally:
+        step_policies._FEW = kept
+    assert answers[0] == answers[1]
 
 
 # -- the verdict -----------------------------------------------------------------------------
