@@ -27,7 +27,7 @@ from caplan.plugin import (
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
-from caplan.verify import min_margin, verify_members
+from caplan.verify import SHORT_TRAJECTORY, min_margin, verify_members
 from caplan.world import World, learn_arrivals
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
@@ -172,19 +172,21 @@ class _Run:
             executed=executed,
             obstacles_considered=list(proposal.considered),
             expanded=proposal.expanded,
-            margin=self._planned_margin(plan, executed),
+            margin=self._planned_margin(plan, proposal.path, executed),
         )
         self.intervals.append(interval)
         if self.on_interval is not None:
             self.on_interval(interval)
         return plan
 
-    def _planned_margin(self, plan: list[Cell], executed: int) -> int | None:
+    def _planned_margin(self, plan: list[Cell], path: IntArray | None, executed: int) -> int | None:
         """The least margin of the moves to execute, on the field the planner knew (unshifted:
-        the planning field is T_q - m, so its margins are m less)."""
-        if executed < 1:
+        the planning field is T_q - m, so its margins are m less). ``plan`` is ``path`` as
+        cells: a few are checked as Python ints, many as the array (no list to convert back)."""
+        if executed < 1 or path is None:
             return None
-        own = min_margin(plan[: executed + 1], self.known_field, self.world.corner_cutting)
+        cells = plan if executed + 1 <= SHORT_TRAJECTORY else path
+        own = min_margin(cells[: executed + 1], self.known_field, self.world.corner_cutting)
         return None if own is None else own - self.t + self.world.margin
 
     def _execute(self, moves: list[Cell]) -> bool:

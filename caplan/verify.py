@@ -52,7 +52,7 @@ class CheckedPairs:
     y: IntArray
 
 
-def checked_pairs(trajectory: Sequence[Cell], corner_cutting: bool) -> CheckedPairs:
+def checked_pairs(trajectory: Sequence[Cell] | IntArray, corner_cutting: bool) -> CheckedPairs:
     """Every (t, c) the rules check for ``trajectory`` (vectorised: paths can be long).
 
     Laid out as a (time, 3) table - the cell stood on, the x-side, the y-side - and read row by
@@ -139,8 +139,11 @@ def first_collision(
 SHORT_TRAJECTORY = 48
 
 
-def min_margin(trajectory: Sequence[Cell], fields: Fields, corner_cutting: bool) -> int | None:
-    """``verified.min_margin`` of ``trajectory`` against one field or a stack of member fields."""
+def min_margin(
+    trajectory: Sequence[Cell] | IntArray, fields: Fields, corner_cutting: bool
+) -> int | None:
+    """``verified.min_margin`` of ``trajectory`` (cells, or an (n, 2) array) against one field
+    or a stack of member fields."""
     if isinstance(fields, np.ndarray) and fields.ndim == 2 and len(trajectory) <= SHORT_TRAJECTORY:
         return short_min_margin(trajectory, fields, corner_cutting)
     pairs = checked_pairs(trajectory, corner_cutting)
@@ -148,14 +151,14 @@ def min_margin(trajectory: Sequence[Cell], fields: Fields, corner_cutting: bool)
 
 
 def short_min_margin(
-    trajectory: Sequence[Cell], field: IntArray, corner_cutting: bool
+    trajectory: Sequence[Cell] | IntArray, field: IntArray, corner_cutting: bool
 ) -> int | None:
     """``min_margin`` against one field, pair by pair in Python (for short trajectories)."""
     return short_verdict(trajectory, field, corner_cutting)[1]
 
 
 def short_verdict(
-    trajectory: Sequence[Cell], field: IntArray, corner_cutting: bool
+    trajectory: Sequence[Cell] | IntArray, field: IntArray, corner_cutting: bool
 ) -> tuple[Collision | None, int | None]:
     """The first collision and the least margin against one field (height, width), pair by
     pair in Python: for short trajectories numpy's cost per call is more than the work."""

@@ -306,6 +306,8 @@ def test_the_short_margin_is_the_vectorised_one(
     assert short_min_margin(trajectory, field, cut) == expected
     assert numpy_margin(trajectory, field, cut) == expected
     assert min_margin(trajectory, field, cut) == expected  # whichever path it takes
+    as_array = np.array(trajectory, dtype=np.int64).reshape(-1, 2)  # what the engine may pass
+    assert min_margin(as_array, field, cut) == expected
 
 
 @cases(400)
