@@ -16,11 +16,18 @@ import numpy as np
 import numpy.typing as npt
 
 from caplan.errors import PlanningTimeout, PluginError
-from caplan.plugin import MultiPlannerPlugin, ObstacleView, Proposal, Situation, plugin_call
+from caplan.plugin import (
+    MultiPlannerPlugin,
+    ObstacleView,
+    Proposal,
+    Situation,
+    move_offsets,
+    plugin_call,
+)
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
-from caplan.verify import min_margin, verify_members
+from caplan.verify import SHORT_TRAJECTORY, min_margin, verify_members
 from caplan.world import World, learn_arrivals
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
@@ -122,10 +129,10 @@ class _Run:
                 len(proposal.path) - 1,
                 int(min(self.next_event_time() - self.t, 2**62)),
             )
-            self._record(proposal, executed)
+            cells = self._record(proposal, executed)
             self._check_deadline()
             self.remaining_plan = proposal.path[executed:]
-            collided = self._execute(proposal.path[1 : executed + 1])
+            collided = self._execute(cells[1 : executed + 1])
             self._check_deadline()
             if collided:
                 status = "collision"
@@ -151,7 +158,8 @@ class _Run:
             self._check_deadline()
         return out
 
-    def _record(self, proposal: Proposal, executed: int) -> None:
+    def _record(self, proposal: Proposal, executed: int) -> list[Cell]:
+        """Record the interval; returns its plan as cells (what the robot then executes)."""
         plan = [] if proposal.path is None else self._as_cells(proposal.path)
         # model_construct: the data is ours and already typed; validating a 10^5-cell plan would
         # hold the GIL for a good part of a second and stall the service's event loop.
@@ -164,22 +172,26 @@ class _Run:
             executed=executed,
             obstacles_considered=list(proposal.considered),
             expanded=proposal.expanded,
-            margin=self._planned_margin(plan, executed),
+            margin=self._planned_margin(plan, proposal.path, executed),
         )
         self.intervals.append(interval)
         if self.on_interval is not None:
             self.on_interval(interval)
+        return plan
 
-    def _planned_margin(self, plan: list[Cell], executed: int) -> int | None:
+    def _planned_margin(self, plan: list[Cell], path: IntArray | None, executed: int) -> int | None:
         """The least margin of the moves to execute, on the field the planner knew (unshifted:
-        the planning field is T_q - m, so its margins are m less)."""
-        if executed < 1:
+        the planning field is T_q - m, so its margins are m less). ``plan`` is ``path`` as
+        cells: a few are checked as Python ints, many as the array (no list to convert back)."""
+        if executed < 1 or path is None:
             return None
-        own = min_margin(plan[: executed + 1], self.known_field, self.world.corner_cutting)
+        cells = plan if executed + 1 <= SHORT_TRAJECTORY else path
+        own = min_margin(cells[: executed + 1], self.known_field, self.world.corner_cutting)
         return None if own is None else own - self.t + self.world.margin
 
-    def _execute(self, moves: IntArray) -> bool:
-        """Move the robot through the true world; True if it is hit."""
+    def _execute(self, moves: list[Cell]) -> bool:
+        """Move the robot through the true world; True if it is hit. ``moves`` are Python
+        ints (the recorded plan): numpy scalars would cost more than the checks themselves."""
         truth = self.world.true_field
         corner_cutting = self.world.corner_cutting
         for i, (x, y) in enumerate(moves):
@@ -187,11 +199,11 @@ class _Run:
                 self._check_deadline()
             px, py = self.pos
             self.t += 1
-            self.pos = (int(x), int(y))
+            self.pos = (x, y)
             self.trajectory.append(self.pos)
-            hit = truth[self.pos[1], self.pos[0]] <= self.t
+            hit = truth.item(y, x) <= self.t
             if not corner_cutting and abs(x - px) == 1 and abs(y - py) == 1:
-                hit = hit or truth[py, x] <= self.t or truth[y, px] <= self.t
+                hit = hit or truth.item(py, x) <= self.t or truth.item(y, px) <= self.t
             if hit:
                 return True
             if self.pos == self.goal:
@@ -271,10 +283,11 @@ def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, i
     if tuple(int(v) for v in path[0]) != situation.position:
         return f"path starts at {path[0].tolist()}, not at the robot {list(situation.position)}"
     height, width = shape
-    outside = (path[:, 0] < 0) | (path[:, 0] >= width) | (path[:, 1] < 0) | (path[:, 1] >= height)
-    if outside.any():
+    if path.min() < 0 or path[:, 0].max() >= width or path[:, 1].max() >= height:
+        x, y = path[:, 0], path[:, 1]
+        outside = (x < 0) | (x >= width) | (y < 0) | (y >= height)
         return f"path leaves the grid at {path[int(np.argmax(outside))].tolist()}"
-    bad = _bad_move(np.diff(path, axis=0), situation.moves)
+    bad = _bad_move(path[1:] - path[:-1], situation.moves)
     if bad is not None:
         return f"path moves from {path[bad].tolist()} to {path[bad + 1].tolist()}: not a robot move"
     if len(path) < 2 or proposal.step < 1:  # the robot is not at the goal: nothing would happen
@@ -282,12 +295,21 @@ def proposal_problem(proposal: object, situation: Situation, shape: tuple[int, i
     return None
 
 
+# Up to this many steps a set lookup per step is faster than numpy's (steps x moves) compare.
+_FEW_STEPS = 256
+
+
 def _bad_move(steps: IntArray, moves: Moves) -> int | None:
     """Index of the first step that is neither a wait nor one of ``moves``, or None."""
     if len(steps) == 0:
         return None
-    allowed = np.vstack([moves.offsets, np.zeros((1, 2), dtype=np.int64)])
+    if len(steps) <= _FEW_STEPS:  # a set of moves beats numpy's cost per call on a few steps
+        moves_or_wait = {(0, 0), *map(tuple, move_offsets(moves).tolist())}
+        taken = map(tuple, steps.tolist())
+        return next((i for i, step in enumerate(taken) if step not in moves_or_wait), None)
+    allowed = move_offsets(moves)
     ok = (steps[:, None, :] == allowed[None, :, :]).all(axis=2).any(axis=1)
+    ok |= ~steps.any(axis=1)  # a wait
     return None if ok.all() else int(np.argmin(ok))
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,9 @@ __all__ = [
     "learn_arrivals",
     "neighborhood_offsets",
 ]
+
+_K = TypeVar("_K")
+_V = TypeVar("_V")
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -175,6 +178,8 @@ class World:
     max_time: int
     fleet: Fleet | None = None
     _h_cache: dict[Cell, FloatArray] = field(default_factory=dict, repr=False)
+    # The heuristic's kernel form, asked once per plan (a declaration, not a per-goal answer).
+    _in_kernel: list[KernelHeuristic | None] = field(default_factory=list, repr=False)
 
     # The fields' arrays under their usual names (every caller reads them).
     @property
@@ -224,13 +229,17 @@ class World:
     def search_heuristic(self, goal: Cell) -> FloatArray | KernelHeuristic:
         """What the searches take: a norm the kernels compute (declared by the plugin's
         ``kernel_form``), else the plugin's estimate as an array over the grid."""
+        if not self._in_kernel:
+            self._in_kernel.append(self._kernel_heuristic())
+        in_kernel = self._in_kernel[0]
+        return in_kernel if in_kernel is not None else self.heuristic_to(goal)
+
+    def _kernel_heuristic(self) -> KernelHeuristic | None:
         with plugin_call(self.heuristic, "kernel_form", field="planner.heuristic"):
             form = self.heuristic.kernel_form()
-        if form is not None:
-            in_kernel = KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
-            if in_kernel is not None:
-                return in_kernel
-        return self.heuristic_to(goal)
+        if form is None:
+            return None
+        return KernelHeuristic.named(form.norm, form.weight * self.heuristic_scale)
 
     def heuristic_to(self, goal: Cell) -> FloatArray:
         """The heuristic's estimate from every cell to ``goal``, flat, scaled to admissibility.
@@ -559,8 +568,36 @@ def build_neighborhood(registry: Registry, spec: PluginSpec, where: str) -> Neig
     )
 
 
+# Checked offsets of neighbourhoods that declare ``pure_offsets``, by (class, parameters):
+# every request names the same few, and np.unique is the dearest part of compiling a small one.
+_CHECKED_OFFSETS: dict[tuple[type, str], IntArray] = {}
+_CACHE_SIZE = 256
+
+
+def _remember(cache: dict[_K, _V], key: _K, value: _V) -> _V:
+    """Put ``value`` in a bounded cache (emptied when full: the keys in use come back)."""
+    if len(cache) >= _CACHE_SIZE:
+        cache.clear()
+    cache[key] = value
+    return value
+
+
 def neighborhood_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
-    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats."""
+    """``plugin.offsets()`` checked where it is used: (n, 2) integers, no [0, 0], no repeats.
+
+    For a plugin with ``pure_offsets`` the check runs once per parameters; each caller still
+    gets an array of its own (a copy), as if the plugin had been asked.
+    """
+    if not getattr(plugin, "pure_offsets", False):
+        return _checked_offsets(plugin, where)
+    key = (type(plugin), repr(plugin.params))
+    cached = _CHECKED_OFFSETS.get(key)
+    if cached is None:
+        cached = _remember(_CHECKED_OFFSETS, key, _checked_offsets(plugin, where))
+    return cached.copy()
+
+
+def _checked_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
     with plugin_call(plugin, "offsets", field=where):
         raw = np.asarray(plugin.offsets())
     name = plugin.name
@@ -582,6 +619,28 @@ def neighborhood_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
     return offsets
 
 
+def _seed_on_grid(cells: list[Cell], walls: BoolGrid, where: str) -> IntArray:
+    """The seed cells as an (n, 2) array, each checked to be on the grid (all at once: a seed
+    may have thousands of cells); the first one outside is the error."""
+    height, width = walls.shape
+    try:
+        seed = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    except OverflowError:  # beyond int64: surely outside; a loop names the first such cell
+        first = next(i for i, cell in enumerate(cells) if not _inside(cell, walls))
+    else:
+        xs, ys = seed[:, 0], seed[:, 1]
+        outside = np.flatnonzero((xs < 0) | (xs >= width) | (ys < 0) | (ys >= height))
+        if not len(outside):
+            return seed
+        first = int(outside[0])
+    cell = cells[first]
+    raise ScenarioError(
+        f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
+        field=f"{where}.cells[{first}]",
+        code="OUTSIDE_GRID",
+    )
+
+
 def compile_obstacle(
     obstacle: Obstacle,
     walls: BoolGrid,
@@ -589,14 +648,7 @@ def compile_obstacle(
     hoods: _Neighborhoods,
     appears_at: int | None = None,
 ) -> ObstacleModel:
-    height, width = walls.shape
-    for i, cell in enumerate(obstacle.cells):
-        if not _inside(cell, walls):
-            raise ScenarioError(
-                f"seed cell [{cell[0]}, {cell[1]}] is outside the {width}x{height} grid",
-                field=f"{where}.cells[{i}]",
-                code="OUTSIDE_GRID",
-            )
+    seed = _seed_on_grid(obstacle.cells, walls, where)
     assert obstacle.id is not None  # Scenario fills every id
     hood, offsets = hoods.get(obstacle.neighborhood, f"{where}.neighborhood")
     # In an ensemble the model stands for its fastest, earliest member (what a step policy
@@ -605,7 +657,7 @@ def compile_obstacle(
     times = obstacle.appears_at if isinstance(obstacle.appears_at, list) else [obstacle.appears_at]
     return ObstacleModel(
         id=obstacle.id,
-        seed=np.asarray(obstacle.cells, dtype=np.int64).reshape(-1, 2),
+        seed=seed,
         rate=max(rate_fraction(r) for r in rates),
         neighborhood=hood,
         appears_at=min(times) if appears_at is None else appears_at,
@@ -778,10 +830,28 @@ def _check_admissible(
         )
 
 
+_BuiltinHeuristics = tuple[tuple[str, type[HeuristicPlugin]], ...]
+# The tightest built-in for (the built-ins, the moves, their costs): the same few every request.
+_TIGHTEST: dict[tuple[_BuiltinHeuristics, bytes, bytes], tuple[int, float]] = {}
+
+
 def _tightest_builtin(
     registry: Registry, moves: Moves, costs: FloatArray
 ) -> tuple[HeuristicPlugin, str, float]:
-    best: tuple[float, str, HeuristicPlugin, float] | None = None
+    builtins = _builtin_heuristics(registry)
+    offsets = moves.offsets
+    key = (builtins, offsets.tobytes(), np.asarray(costs, dtype=np.float64).tobytes())
+    chosen = _TIGHTEST.get(key)
+    if chosen is None:
+        chosen = _remember(_TIGHTEST, key, _tightest_of(builtins, offsets, costs))
+    index, scale = chosen
+    name, cls = builtins[index]
+    return cls(), name, scale
+
+
+def _builtin_heuristics(registry: Registry) -> _BuiltinHeuristics:
+    """The built-in heuristics of ``registry``: (name, class), in entry order."""
+    out: list[tuple[str, type[HeuristicPlugin]]] = []
     for entry in registry.group("caplan.heuristics"):
         if (
             entry.entry.group != "caplan.heuristics"
@@ -789,15 +859,25 @@ def _tightest_builtin(
             or entry.entry.distribution != BUILTIN_DISTRIBUTION
         ):
             continue
-        plugin = cast(HeuristicPlugin, entry.cls())
-        factor = plugin.admissibility_factor(moves.offsets, costs)
+        out.append((entry.entry.name, cast(type[HeuristicPlugin], entry.cls)))
+    return tuple(out)
+
+
+def _tightest_of(
+    builtins: _BuiltinHeuristics, offsets: IntArray, costs: FloatArray
+) -> tuple[int, float]:
+    """The place and scale of the built-in with the largest estimates once scaled admissible."""
+    best: tuple[float, int, float] | None = None
+    for index, (_, cls) in enumerate(builtins):
+        plugin = cls()
+        factor = plugin.admissibility_factor(offsets, costs)
         scale = 1.0 / factor if factor > 1.0 else 1.0
         tight = float(np.sum(plugin.estimate(_SAMPLE[0], _SAMPLE[1]))) * scale
         if best is None or tight > best[0] + 1e-9:
-            best = (tight, entry.entry.name, plugin, scale)
+            best = (tight, index, scale)
     if best is None:
         raise ScenarioError("no built-in heuristic is available", field="planner.heuristic")
-    return best[2], best[1], best[3]
+    return best[1], best[2]
 
 
 def learn_arrivals(

@@ -28,7 +28,9 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -68,7 +70,18 @@ class Fixed(StepPolicyPlugin):
 
 def compress_path(path: npt.NDArray[np.int64]) -> FloatArray:
     """The corners of a cell path: straight runs become one segment (fewer segments to test)."""
-    pts = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    cells = np.asarray(path).reshape(-1, 2)
+    if len(cells) <= 2 or not np.issubdtype(cells.dtype, np.integer):
+        return _corners(np.asarray(path, dtype=np.float64).reshape(-1, 2))
+    # Integer cells: the steps are exact in integers too, and far cheaper than in floats.
+    step = cells[1:] - cells[:-1]
+    keep = np.ones(len(cells), dtype=np.bool_)
+    keep[1:-1] = (step[1:] != step[:-1]).any(axis=1)
+    corners: FloatArray = cells[keep].astype(np.float64)
+    return corners
+
+
+def _corners(pts: FloatArray) -> FloatArray:
     if len(pts) <= 2:
         return pts
     step = np.diff(pts, axis=0)
@@ -84,28 +97,88 @@ def _orient(
     return np.sign((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
 
 
+# Segment tests per block of polyline pieces: pairs x pieces stays small in memory.
+_BLOCK = 1 << 16
+# Up to this many segment-piece tests, plain Python is faster than numpy's per-call cost.
+_FEW = 64
+
+
 def segments_cross(a: FloatArray, b: FloatArray, polyline: FloatArray) -> npt.NDArray[np.bool_]:
-    """For segments ``a[k]-b[k]`` (arrays of shape (n, 2)): does each touch the polyline?"""
+    """For segments ``a[k]-b[k]`` (arrays of shape (n, 2)): does each touch the polyline?
+
+    Every segment against every piece of the polyline at once (a piece per column), in blocks of
+    pieces, rather than a Python loop over the pieces.
+    """
     hit = np.zeros(len(a), dtype=np.bool_)
     if len(polyline) < 2 or len(a) == 0:
         return hit
-    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
-    for (px, py), (qx, qy) in itertools.pairwise(polyline):
-        o1 = _orient(ax, ay, bx, by, px, py)
-        o2 = _orient(ax, ay, bx, by, qx, qy)
-        o3 = _orient(px, py, qx, qy, ax, ay)
-        o4 = _orient(px, py, qx, qy, bx, by)
-        proper = (o1 * o2 <= 0) & (o3 * o4 <= 0)
-        # Collinear pieces need their projections to overlap as well.
-        collinear = (o1 == 0) & (o2 == 0)
-        overlap = (
-            (np.minimum(ax, bx) <= max(px, qx))
-            & (min(px, qx) <= np.maximum(ax, bx))
-            & (np.minimum(ay, by) <= max(py, qy))
-            & (min(py, qy) <= np.maximum(ay, by))
-        )
-        hit |= proper & (~collinear | overlap)
+    if len(a) * (len(polyline) - 1) <= _FEW:
+        return np.array(_few_cross(a.tolist(), b.tolist(), polyline.tolist()), dtype=np.bool_)
+    ax, ay, bx, by = (v[:, None] for v in (a[:, 0], a[:, 1], b[:, 0], b[:, 1]))
+    per_block = max(1, _BLOCK // len(a))
+    for lo in range(0, len(polyline) - 1, per_block):
+        piece = polyline[lo : lo + per_block + 1]
+        hit |= _touches(ax, ay, bx, by, piece[:-1], piece[1:]).any(axis=1)
     return hit
+
+
+def _few_cross(
+    a: Sequence[Sequence[float]], b: Sequence[Sequence[float]], polyline: Sequence[Sequence[float]]
+) -> list[bool]:
+    """``segments_cross`` in Python floats (the same IEEE arithmetic), for few tests: numpy's
+    cost per call is more than the tests themselves then."""
+    pieces = list(itertools.pairwise(polyline))
+    return [
+        any(_touch(ax, ay, bx, by, p, q) for p, q in pieces)
+        for (ax, ay), (bx, by) in zip(a, b, strict=True)
+    ]
+
+
+def _sign(v: float) -> int:
+    return (v > 0) - (v < 0)
+
+
+def _touch(
+    ax: float, ay: float, bx: float, by: float, p: Sequence[float], q: Sequence[float]
+) -> bool:
+    (px, py), (qx, qy) = p, q
+    o1 = _sign((bx - ax) * (py - ay) - (by - ay) * (px - ax))
+    o2 = _sign((bx - ax) * (qy - ay) - (by - ay) * (qx - ax))
+    o3 = _sign((qx - px) * (ay - py) - (qy - py) * (ax - px))
+    o4 = _sign((qx - px) * (by - py) - (qy - py) * (bx - px))
+    if o1 * o2 > 0 or o3 * o4 > 0:
+        return False
+    if o1 != 0 or o2 != 0:
+        return True
+    # Collinear pieces need their projections to overlap as well.
+    return (
+        min(ax, bx) <= max(px, qx)
+        and min(px, qx) <= max(ax, bx)
+        and min(ay, by) <= max(py, qy)
+        and min(py, qy) <= max(ay, by)
+    )
+
+
+def _touches(
+    ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray, p: FloatArray, q: FloatArray
+) -> npt.NDArray[np.bool_]:
+    """(segments, pieces): does segment a-b (columns of shape (n, 1)) touch piece p-q?"""
+    px, py, qx, qy = p[None, :, 0], p[None, :, 1], q[None, :, 0], q[None, :, 1]
+    o1 = _orient(ax, ay, bx, by, px, py)
+    o2 = _orient(ax, ay, bx, by, qx, qy)
+    o3 = _orient(px, py, qx, qy, ax, ay)
+    o4 = _orient(px, py, qx, qy, bx, by)
+    proper = (o1 * o2 <= 0) & (o3 * o4 <= 0)
+    # Collinear pieces need their projections to overlap as well.
+    collinear = (o1 == 0) & (o2 == 0)
+    overlap = (
+        (np.minimum(ax, bx) <= np.maximum(px, qx))
+        & (np.minimum(px, qx) <= np.maximum(ax, bx))
+        & (np.minimum(ay, by) <= np.maximum(py, qy))
+        & (np.minimum(py, qy) <= np.maximum(ay, by))
+    )
+    touches: npt.NDArray[np.bool_] = proper & (~collinear | overlap)
+    return touches
 
 
 @functools.lru_cache(maxsize=64)
@@ -119,6 +192,15 @@ def _cells(steps: int, reach_sq: int) -> float:
     # sqrt(steps^2 * reach^2) from one exact integer: Moore range 2 for n steps and Moore range 1
     # for 2n steps then give the very same float, not two roundings of one value.
     return math.sqrt(steps * steps * reach_sq)
+
+
+def _speed(rate: Fraction, reach_sq: int) -> float:
+    """sqrt(rate^2 * reach^2), the square as one exact ratio of integers (what float() of the
+    Fraction gives: int / int rounds correctly) without slow Fraction arithmetic."""
+    if not isinstance(rate, Fraction):
+        return math.sqrt(rate * rate * reach_sq)
+    p, q = rate.numerator, rate.denominator
+    return math.sqrt((p * p * reach_sq) / (q * q))
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,7 +224,7 @@ class Front:
             reserve = _cells(view.max_extent - rings, reach_sq)
         return cls(
             view=view,
-            speed=math.sqrt(view.rate * view.rate * reach_sq),
+            speed=_speed(view.rate, reach_sq),
             extent=view.seed_radius + _cells(rings, reach_sq),
             reserve=reserve,
             delay=when - t,
@@ -199,7 +281,7 @@ def _goal_bound(ctx: StepContext) -> float:
     """The fewest steps the robot needs to the goal: predicting further only closes cells it
     will have left (the paper's "best case")."""
     (rx, ry), (gx, gy) = ctx.position, ctx.goal
-    reach = float(np.max(np.abs(ctx.robot_offsets)))
+    reach = float(np.abs(ctx.robot_offsets).max())
     return max(1.0, math.ceil(max(abs(gx - rx), abs(gy - ry)) / reach))
 
 
@@ -228,9 +310,16 @@ def _crossing_pairs(fronts: list[Front], ctx: StepContext) -> list[tuple[Front, 
     if len(fronts) < 2:
         return []
     ii, jj = _pairs(len(fronts))
-    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
     path = ctx.path if len(ctx.path) >= 2 else np.array([ctx.position, ctx.goal])
-    crossing = segments_cross(centres[ii], centres[jj], compress_path(path))
+    corners = compress_path(path)
+    if len(ii) * (len(corners) - 1) <= _FEW:  # few tests: in Python, no arrays of centres
+        pairs = list(itertools.combinations(range(len(fronts)), 2))  # triu_indices' order
+        a = [fronts[i].view.centroid for i, _ in pairs]
+        b = [fronts[j].view.centroid for _, j in pairs]
+        hits = _few_cross(a, b, corners.tolist())
+        return [(fronts[i], fronts[j]) for (i, j), hit in zip(pairs, hits, strict=True) if hit]
+    centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
+    crossing = segments_cross(centres[ii], centres[jj], corners)
     return [(fronts[i], fronts[j]) for i, j in zip(ii[crossing], jj[crossing], strict=True)]
 
 
@@ -238,21 +327,44 @@ def _drop_covered(fronts: list[Front], t: int, ctx: StepContext) -> list[Front]:
     """Reduction 2: an obstacle that a faster front already covers is left to that one."""
     if len(fronts) < 2:
         return fronts
+    may = _may_cover_few(fronts, t) if len(fronts) <= _FEW_FRONTS else _may_cover(fronts, t)
+    if not any(may):  # no pair worth a spread: nothing to set up
+        return fronts
+    cover = _Coverage(ctx, fronts, t)
+    return [j for n, j in enumerate(fronts) if not any(cover(i, n) for i in may[n])]
+
+
+# Up to this many fronts the pairs are tested in Python (numpy costs more per call than that).
+_FEW_FRONTS = 6
+
+
+def _may_cover(fronts: list[Front], t: int) -> list[list[int]]:
+    """For each front j, the fronts i (ascending) that may cover it: i is faster, both exist,
+    and j's centroid (inside the hull of its seeds, which a cover must hold) lies in i's disc.
+    Only those pairs are worth a spread."""
     speed = np.array([f.speed for f in fronts])
     extent = np.array([f.extent for f in fronts])
     centres = np.array([f.view.centroid for f in fronts], dtype=np.float64)
     exists = np.array([t >= f.view.appears_at for f in fronts])
     gap = np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1))
-    # may[i, j]: i is faster, both exist, and j's centroid (inside the hull of its seeds, which
-    # a cover must hold) lies in i's disc. Only those pairs are worth a spread.
     may = (speed[:, None] > speed[None, :]) & (gap <= extent[:, None]) & exists[:, None]
     may &= exists[None, :]
-    cover = _Coverage(ctx, fronts, t)
-    return [
-        j
-        for n, j in enumerate(fronts)
-        if not any(cover(int(i), n) for i in np.flatnonzero(may[:, n]))
-    ]
+    return [np.flatnonzero(may[:, n]).tolist() for n in range(len(fronts))]
+
+
+def _may_cover_few(fronts: list[Front], t: int) -> list[list[int]]:
+    """``_may_cover`` pair by pair, with the same float64 arithmetic (numpy's hypot)."""
+    exists = [t >= f.view.appears_at for f in fronts]
+    out: list[list[int]] = []
+    for j, b in enumerate(fronts):
+        (bx, by), mine = b.view.centroid, []
+        for i, a in enumerate(fronts):
+            if exists[i] and exists[j] and a.speed > b.speed:
+                (ax, ay) = a.view.centroid
+                if float(np.hypot(ax - bx, ay - by)) <= a.extent:
+                    mine.append(i)
+        out.append(mine)
+    return out
 
 
 class _Coverage:
