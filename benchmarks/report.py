@@ -28,8 +28,10 @@ def _static(res: dict[str, Any]) -> list[str]:
         "## Static queries (8-connected, octile, no corner cutting)",
         "",
         "Milliseconds for all the map's longest-bucket queries together (median of runs).",
-        "caplan = `StaticMap.path` (Jump Point Search); `caplan A*` = the same search as plain "
-        "A*. pyastar2d's model differs (a diagonal costs 1, corners always cut): its path "
+        "caplan = `StaticMap.path` (default `auto`: Jump Point Search or A* per map, both with "
+        'the landmark bounds the map prepared); `caplan A*` = `method="astar"` with the same '
+        "landmarks. Preparing (`StaticMap(walls)`, and w9's `Grid`) is not timed. "
+        "pyastar2d's model differs (a diagonal costs 1, corners always cut): its path "
         "length, measured in ours, is in the last column beside caplan's.",
         "",
         "| map | size | q | caplan | caplan A* | w9 AStar | vs w9 | pyastar2d | vs pyastar2d "
