@@ -614,7 +614,9 @@ def _checked_offsets(plugin: NeighborhoodPlugin, where: str) -> IntArray:
     offsets = raw.astype(np.int64)
     if np.any((offsets[:, 0] == 0) & (offsets[:, 1] == 0)):
         raise PluginError(f"neighbourhood {name!r} includes [0, 0]", field=where)
-    if len(np.unique(offsets, axis=0)) != len(offsets):
+    # A set of pairs, not np.unique(axis=0): that imports numpy.ma on its first call (~15 ms of
+    # a command's start).
+    if len(set(zip(offsets[:, 0].tolist(), offsets[:, 1].tolist(), strict=True))) != len(offsets):
         raise PluginError(f"neighbourhood {name!r} repeats an offset", field=where)
     return offsets
 
