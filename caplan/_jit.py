@@ -29,7 +29,14 @@ from typing import Any, TypeVar, cast
 
 from caplan.aot import call_key, load_table
 
-__all__ = ["CACHE_ENABLED", "JIT_ENABLED", "all_kernels", "njit", "prefer_numba"]
+__all__ = [
+    "CACHE_ENABLED",
+    "JIT_ENABLED",
+    "all_kernels",
+    "implementation",
+    "njit",
+    "prefer_numba",
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -73,18 +80,28 @@ class _Deferred:
         self.__wrapped__ = func
 
     def __call__(self, *args: Any) -> Any:
+        return self.resolve(args)(*args)
+
+    def resolve(self, args: tuple[Any, ...]) -> Callable[..., Any]:
+        """What a call with arguments of exactly these types runs: the kernel compiled ahead
+        of time for them, or numba's dispatcher."""
         if not _AOT_LOOKED:
             _look_for_compiled()
         compiled = self.compiled
         if compiled is not None:
             ready = compiled.get(call_key(args))
             if ready is not None:
-                return ready(*args)
-        dispatcher = self.dispatcher
-        if dispatcher is None:
+                return ready
+        if self.dispatcher is None:
             _load_all()
-            dispatcher = self.dispatcher
-        return dispatcher(*args)
+        dispatcher: Callable[..., Any] = self.dispatcher
+        return dispatcher
+
+
+def implementation(kernel: Callable[..., Any], *args: Any) -> Callable[..., Any]:
+    """What ``kernel(*args)`` runs, to call directly again with arguments of exactly the same
+    types (a caller that fixes them, such as a ``StaticMap``, skips the routing per call)."""
+    return kernel.resolve(args) if isinstance(kernel, _Deferred) else kernel
 
 
 def _look_for_compiled() -> None:

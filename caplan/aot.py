@@ -48,30 +48,34 @@ MODULE = "_kernels_aot"  # the extension module's name, inside the caplan packag
 _PACKAGE_DIR = Path(__file__).resolve().parent
 _FORMAT = 1
 
-ArgKey = tuple[Any, ...] | str | None
+ArgKey = tuple[Any, ...] | np.dtype[Any] | None
 CallKey = tuple[ArgKey, ...]
 
 
 def call_key(args: Iterable[object]) -> CallKey:
     """The argument types of a call, as numba would type them (None: a type it cannot export)."""
-    return tuple(_arg_key(a) for a in args)
+    return tuple([_arg_key(a) for a in args])
 
 
 def _arg_key(value: object) -> ArgKey:
-    if type(value) is np.ndarray:
-        flags = value.flags
-        layout = "C" if flags.c_contiguous else "F" if flags.f_contiguous else "A"
-        return (value.dtype.str, value.ndim, layout, bool(flags.writeable))
     kind = type(value)
-    if kind is bool or kind is np.bool_:
-        return "|b1"
+    if kind is np.ndarray:
+        flags = value.flags  # type: ignore[attr-defined]
+        layout = "C" if flags.c_contiguous else "F" if flags.f_contiguous else "A"
+        # The dtype itself, not its .str: building that string is most of a key's cost.
+        return (value.dtype, value.ndim, layout, flags.writeable)  # type: ignore[attr-defined]
     if kind is int:
-        return "<i8"  # numba types a Python int as int64
+        return _INT64  # numba types a Python int as int64
     if kind is float:
-        return "<f8"
+        return _FLOAT64
+    if kind is bool or kind is np.bool_:
+        return _BOOL
     if isinstance(value, np.generic):
-        return value.dtype.str
+        return value.dtype
     return None
+
+
+_INT64, _FLOAT64, _BOOL = np.dtype(np.int64), np.dtype(np.float64), np.dtype(np.bool_)
 
 
 def manifest_path(directory: Path = _PACKAGE_DIR, name: str = MODULE) -> Path:
@@ -126,7 +130,7 @@ def load_table(directory: Path = _PACKAGE_DIR, name: str = MODULE) -> AotTable |
     for kernel, variants in manifest["kernels"].items():
         table = kernels.setdefault(kernel, {})
         for export, key in variants:
-            table[_tupled(key)] = getattr(module, export)
+            table[_loaded(key)] = getattr(module, export)
     return AotTable(kernels)
 
 
@@ -145,9 +149,13 @@ def _import_built(directory: Path, name: str) -> ModuleType | None:
     return module
 
 
-def _tupled(key: list[Any]) -> CallKey:
-    # JSON has no tuples: an array argument's key comes back as a list.
-    return tuple(tuple(k) if isinstance(k, list) else k for k in key)
+def _stored(key: CallKey) -> list[Any]:
+    """A call key as JSON: dtypes by their ``str``, an array's key as a list."""
+    return [[k[0].str, *k[1:]] if isinstance(k, tuple) else k.str for k in key]  # type: ignore[union-attr]
+
+
+def _loaded(key: list[Any]) -> CallKey:
+    return tuple((np.dtype(k[0]), *k[1:]) if isinstance(k, list) else np.dtype(k) for k in key)
 
 
 # -- building (numba is needed here, and only here) ------------------------------------------
@@ -169,11 +177,9 @@ def _type_key(numba_type: Any) -> ArgKey:
 
     if isinstance(numba_type, types.Array):
         layout = numba_type.layout
-        return (as_dtype(numba_type.dtype).str, numba_type.ndim, layout, numba_type.mutable)
-    if isinstance(numba_type, types.Boolean):
-        return "|b1"
-    if isinstance(numba_type, types.Integer | types.Float):
-        return as_dtype(numba_type).str
+        return (as_dtype(numba_type.dtype), numba_type.ndim, layout, numba_type.mutable)
+    if isinstance(numba_type, types.Boolean | types.Integer | types.Float):
+        return as_dtype(numba_type)
     return None
 
 
@@ -234,6 +240,7 @@ def build(kernels: Iterable[Any], directory: Path = _PACKAGE_DIR, name: str = MO
         for old in directory.glob(f"{name}.*"):
             old.unlink()
         shutil.move(str(built), target)
-    manifest = {"versions": _versions(), "sources": source_hashes(), "kernels": variants}
+    stored = {k: [(export, _stored(key)) for export, key in v] for k, v in variants.items()}
+    manifest = {"versions": _versions(), "sources": source_hashes(), "kernels": stored}
     manifest_path(directory, name).write_text(json.dumps(manifest, indent=1))
     return AotBuild(target, len(variants), count, skipped, time.perf_counter() - began)

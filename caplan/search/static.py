@@ -12,12 +12,15 @@ the default 4); ``landmarks=0`` skips them, as ``shortest_path`` (one query) doe
 
 from __future__ import annotations
 
+import operator
 import threading
+from collections.abc import Callable
 from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
+from caplan._jit import implementation
 from caplan.search.compact import (
     BUFFER_ROWS,
     FLOAT_ROWS,
@@ -76,6 +79,7 @@ class StaticMap:
         self._ibuf = np.zeros((BUFFER_ROWS, cells), dtype=np.int32)
         self._fbuf = np.zeros(FLOAT_ROWS * cells, dtype=np.float64)
         self._lock = threading.Lock()
+        self._query: Callable[..., tuple[IntArray | None, float, int]] | None = None
         self._gen = 1
         count = _landmark_count(walls) if landmarks is None else landmarks
         self._lm, self._gen = landmark_table(
@@ -101,6 +105,10 @@ class StaticMap:
         width, height = self._width, self._height
         sx, sy = start
         gx, gy = goal
+        if not (type(sx) is int and type(sy) is int and type(gx) is int and type(gy) is int):
+            # Integers of any kind, as Python ints: the kernel's argument types stay those of
+            # its first call (see ``_query``).
+            sx, sy, gx, gy = (operator.index(v) for v in (sx, sy, gx, gy))
         if not (0 <= sx < width and 0 <= sy < height):
             raise ValueError(f"start [{sx}, {sy}] is outside the {width}x{height} map")
         if not (0 <= gx < width and 0 <= gy < height):
@@ -114,7 +122,7 @@ class StaticMap:
                 self._ibuf[0] = 0
                 gen = 1
                 self._gen = 2
-            cells, length, expanded = static_query(
+            args = (
                 self._free,
                 pwidth,
                 flags,
@@ -126,6 +134,10 @@ class StaticMap:
                 self._fbuf,
                 gen,
             )
+            query = self._query
+            if query is None:  # every argument's type is fixed: choose the kernel once
+                query = self._query = implementation(static_query, *args)
+            cells, length, expanded = query(*args)
         if length == _INF:
             return StaticPath(None, _INF, expanded)
         return StaticPath(cells, length, expanded)
