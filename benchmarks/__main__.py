@@ -85,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
         results["sections"][name] = section
         write_json(out / f"{name}.json", section)
         print(f"[{name}: {section['seconds']:.1f} s]", file=sys.stderr, flush=True)
+    apart = out / "service.json"  # the service's runs, measured apart (README: the commands)
+    if apart.exists():
+        results["apart"] = {"service": json.loads(apart.read_text())}
     if "growth" in results["sections"]:
         growth.plot(results["sections"]["growth"], out / "growth.png")
     write_json(out / "latest.json", results)

@@ -213,6 +213,74 @@ def _startup_target(res: dict[str, Any]) -> str | None:
     )
 
 
+def _service_targets(apart: dict[str, Any]) -> list[str]:
+    """Target rows of the service runs measured apart (``results/service.json``)."""
+    rows = []
+    cost = apart.get("cost", {}).get("rows", [])
+    if cost:
+        over = [r["over_plan_ms"] for r in cost]
+        each = ", ".join(f"{r['scenario']} {r['over_plan_ms']:.1f}" for r in cost)
+        rows.append(
+            "| service: server CPU per plan <= in-process plan() + 0.5 ms "
+            f"| {_verdict(max(over) <= 0.5)}: {min(over):.1f} - {max(over):.1f} ms over plan() "
+            f"({each}) |"
+        )
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for run in apart.get("wrk", []):
+        groups.setdefault(run["scenarios"], []).append(run)
+    for scenarios, runs in groups.items():  # every run is in the section's table
+        rates = sorted(r["plans_per_s"] for r in runs)
+        rows.append(
+            f"| service: >= 400 plans/s, `--workers 2` ({scenarios}, wrk, "
+            f"{runs[0]['clients']} connections) | {_verdict(rates[-1] >= 400)}: "
+            f"{rates[0]} - {rates[-1]} plans/s in {len(runs)} runs |"
+        )
+    load = apart.get("load", [])
+    if load:
+        errors = [r["errors"] for r in load]
+        rows.append(
+            f"| load: {load[0]['clients']} clients x {round(load[0]['duration_s'])} s, no errors "
+            f"in three runs | {_verdict(len(load) >= 3 and not any(errors))}: "
+            + " / ".join(f"{r['requests']} requests, {r['errors']} errors" for r in load)
+            + " |"
+        )
+    return rows
+
+
+def _service(apart: dict[str, Any]) -> list[str]:
+    when = apart.get("measured", {})
+    out = [
+        "## Service (measured apart: `benchmarks.service_cost`, `benchmarks.load`)",
+        "",
+        f"_Measured {when.get('when', '?')}, load average {when.get('load_average', '?')}._ "
+        "CPU ms per request, one client, sequential (`service_cost`), then throughput.",
+        "",
+        "| scenario | parse | validate | plan() | serialise | server CPU | over plan() |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in apart.get("cost", {}).get("rows", []):
+        out.append(
+            f"| {r['scenario']} | {r['parse_ms']:.2f} | {r['validate_ms']:.2f} "
+            f"| {r['plan_ms']:.2f} | {r['serialise_ms']:.2f} | {r['server_cpu_ms']:.2f} "
+            f"| {r['over_plan_ms']:.2f} |"
+        )
+    out += [
+        "",
+        "| tool | when | scenarios | clients | s | requests | plans/s | errors "
+        "| server CPU ms a plan | client CPU % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for tool, runs in (("wrk", apart.get("wrk", [])), ("httpx", apart.get("load", []))):
+        for r in runs:
+            out.append(
+                f"| {tool} | {r.get('when', '')} | {r.get('scenarios', 'paper-*')} "
+                f"| {r['clients']} | {r['duration_s']} "
+                f"| {r['requests']} | {r['plans_per_s']} | {r['errors']} "
+                f"| {r['server_cpu_ms_per_plan']} | {r['client_cpu_percent']} |"
+            )
+    return out
+
+
 def _targets(results: dict[str, Any]) -> list[str]:
     makers = {
         "static": _static_target,
@@ -227,6 +295,7 @@ def _targets(results: dict[str, Any]) -> list[str]:
         for line in [make(results["sections"][name])]
         if line is not None
     ]
+    rows += _service_targets(results.get("apart", {}).get("service", {}))
     if not rows:
         return []
     return ["## Targets (issue 16)", "", "| target | this run |", "|---|---|", *rows, ""]
@@ -267,6 +336,9 @@ def markdown(results: dict[str, Any]) -> str:
                     f"{when['repeat']} runs._",
                 ]
             lines += [*body, ""]
+    service = results.get("apart", {}).get("service")
+    if service:
+        lines += [*_service(service), ""]
     problems = [p for s in results["sections"].values() for p in s.get("problems", [])]
     lines += ["## Answer checks", ""]
     lines += [f"- {p}" for p in problems] or ["- every checked answer agreed"]
