@@ -26,7 +26,10 @@ import pytest
 
 from benchmarks.load import Server
 
-DEADLINE_S = 1.0
+# 2 s, not 1: the small plan and /healthz share two cores and the GIL with a 4 MB plan, and in
+# CI the 1 s deadline once left the small plan (467 ms, /healthz 389 ms) ending 26 ms after the
+# slow one's TIMEOUT. Both slow scenarios take over 8 s, so they still time out.
+DEADLINE_S = 2.0
 BOUND_S = DEADLINE_S + 0.5  # the bound, measured from the first byte sent
 QUICKSTART = (Path(__file__).resolve().parents[2] / "examples" / "quickstart.json").read_bytes()
 
