@@ -40,6 +40,7 @@ __all__ = [
     "call_key",
     "load_table",
     "manifest_path",
+    "read_manifest",
     "source_hashes",
     "stale_reason",
 ]
@@ -113,15 +114,21 @@ class AotTable:
     kernels: dict[str, dict[CallKey, Callable[..., Any]]]
 
 
+def read_manifest(directory: Path = _PACKAGE_DIR, name: str = MODULE) -> dict[str, Any] | None:
+    """The build's manifest; None when there is no build (or it cannot be read)."""
+    try:
+        manifest: dict[str, Any] = json.loads(manifest_path(directory, name).read_text())
+    except (OSError, ValueError):
+        return None
+    return manifest
+
+
 def load_table(directory: Path = _PACKAGE_DIR, name: str = MODULE) -> AotTable | None:
     """The compiled kernels if they are built and match the code, else None."""
     if os.environ.get("CAPLAN_AOT", "").strip() in {"0", "false", "no"}:
         return None
-    try:
-        manifest = json.loads(manifest_path(directory, name).read_text())
-    except (OSError, ValueError):
-        return None
-    if stale_reason(manifest) is not None:
+    manifest = read_manifest(directory, name)
+    if manifest is None or stale_reason(manifest) is not None:
         return None
     module = _import_built(directory, name)
     if module is None:

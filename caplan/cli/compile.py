@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 __all__ = ["HELP", "NAME", "register", "run"]
@@ -66,9 +65,8 @@ def _static_queries() -> None:
 def _check() -> int:
     from caplan import aot
 
-    try:
-        manifest = json.loads(aot.manifest_path().read_text())
-    except (OSError, ValueError):
+    manifest = aot.read_manifest()
+    if manifest is None:
         print("not compiled: run `caplan compile`")
         return 1
     reason = aot.stale_reason(manifest)
