@@ -151,11 +151,15 @@ def warm_up(registry: Registry | None = None) -> float:
         ],
         "planner": {"confidence": 0.5},
     }
+    # The obstacles above close the goal before anyone gets there; a slow one lets every planner
+    # reach it, so the kernels that trace a found path are compiled too.
+    calm = {**tiny, "obstacles": [{"cells": [[0, 2]], "rate": 0.01}]}
     registry = registry or default_registry()
     predict(ensemble, 1, probability=True, registry=registry)
     plan(ensemble, registry=registry)  # T_q
     for name in registry.names("caplan.planners"):
         if registry.distribution_of("caplan.planners", name) == BUILTIN_DISTRIBUTION:
             many = issubclass(registry.get("caplan.planners", name), MultiPlannerPlugin)
-            plan(fleet if many else tiny, planner=name, registry=registry)
+            for scenario in (fleet,) if many else (tiny, calm):
+                plan(scenario, planner=name, registry=registry)
     return time.perf_counter() - began

@@ -34,6 +34,7 @@ __all__ = [
     "heuristic_at",
     "label_search",
     "settle_next",
+    "trace_labels",
     "trace_path",
 ]
 
@@ -299,6 +300,30 @@ def label_search(
             h = heuristic_at(hkind, hscale, harr, width, cx + dx[k], cy + dy[k], gx, gy)
             heap_push(k1, k2, items, meta, nl + h, float(tn), m)
     return 2
+
+
+@njit
+def trace_labels(
+    lab_cell: IntArray, lab_parent: IntArray, last: int, pwidth: int, pad: int
+) -> IntArray:
+    """The (n, 2) cells (x, y) of the labels from the root to ``last`` along ``lab_parent``.
+
+    Compiled because a path of 10^6 labels took over a second as a Python loop that never
+    looked at the deadline.
+    """
+    n = 0
+    lab = last
+    while lab >= 0:
+        n += 1
+        lab = lab_parent[lab]
+    out = np.empty((n, 2), dtype=np.int64)
+    lab = last
+    for i in range(n - 1, -1, -1):
+        c = lab_cell[lab]
+        out[i, 0] = c % pwidth - pad
+        out[i, 1] = c // pwidth - pad
+        lab = lab_parent[lab]
+    return out
 
 
 @njit

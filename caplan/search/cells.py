@@ -41,6 +41,7 @@ from caplan.search.astar import (
     H_ZERO,
     astar_cells,
     label_search,
+    trace_labels,
     trace_path,
 )
 from caplan.search.jps import direct_corner, jps_cells
@@ -469,9 +470,5 @@ def search_labels(
     expanded, time_cut = int(meta[1]), bool(meta[3])
     if status != _FOUND:
         return SearchOutcome(None, expanded, time_cut)
-    chain: list[int] = []
-    lab = int(meta[2])
-    while lab >= 0:
-        chain.append(int(ws.lab_cell[lab]))
-        lab = int(ws.lab_parent[lab])
-    return SearchOutcome(grid.xy(chain), expanded, time_cut)
+    path = trace_labels(ws.lab_cell, ws.lab_parent, int(meta[2]), grid.pwidth, grid.pad)
+    return SearchOutcome(path, expanded, time_cut)
