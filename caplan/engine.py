@@ -27,7 +27,7 @@ from caplan.plugin import (
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
-from caplan.verify import SHORT_TRAJECTORY, min_margin, verify_members
+from caplan.verify import SHORT_TRAJECTORY, cells_array, min_margin, path_length, verify_members
 from caplan.world import World, learn_arrivals
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
@@ -153,8 +153,9 @@ class _Run:
         event loop responsive.
         """
         out: list[Cell] = []
-        for i in range(0, len(path), 32_768):
-            out.extend(map(tuple, path[i : i + 32_768].tolist()))
+        for i in range(0, len(path), 8192):
+            xs, ys = path[i : i + 8192].T.tolist()
+            out.extend(zip(xs, ys, strict=True))
             self._check_deadline()
         return out
 
@@ -211,18 +212,15 @@ class _Run:
         return False
 
     def _result(self, status: Status, message: str | None) -> Result:
-        traj = np.asarray(self.trajectory, dtype=np.float64)
-        length = float(np.hypot(*np.diff(traj, axis=0).T).sum()) if len(traj) > 1 else 0.0
+        cells = cells_array(self.trajectory)
         self._check_deadline()
         return Result.model_construct(
             status=status,
             arrival_time=self.t if status == "reached" else None,
-            path_length=length,
+            path_length=path_length(cells),
             trajectory=self.trajectory,
             intervals=self.intervals,
-            verified=verify_members(
-                self.trajectory, self.world.member_fields, self.world.corner_cutting
-            ),
+            verified=verify_members(cells, self.world.member_fields, self.world.corner_cutting),
             stats=Stats(
                 planning_ms=self.planning_s * 1000.0,
                 expanded=self.expanded,

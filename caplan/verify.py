@@ -27,11 +27,13 @@ __all__ = [
     "CheckedPairs",
     "Fields",
     "agent_conflicts",
+    "cells_array",
     "checked_pairs",
     "first_collision",
     "illegal_move",
     "interval_margins",
     "min_margin",
+    "path_length",
     "short_min_margin",
     "short_verdict",
     "verify",
@@ -40,6 +42,29 @@ __all__ = [
 ]
 
 IntArray = npt.NDArray[np.int64]
+
+
+# Cells converted per numpy call: numpy holds the GIL through one conversion, and 10^6 cells at
+# once kept every other thread (the service's event loop) waiting for half a second.
+_BLOCK = 8192
+
+
+def cells_array(cells: Sequence[Cell] | IntArray) -> IntArray:
+    """``cells`` as an (n, 2) int64 array, converted a block at a time (see ``_BLOCK``)."""
+    if isinstance(cells, np.ndarray):
+        return cells.astype(np.int64, copy=False).reshape(-1, 2)
+    out = np.empty((len(cells), 2), dtype=np.int64)
+    for i in range(0, len(cells), _BLOCK):
+        out[i : i + _BLOCK] = cells[i : i + _BLOCK]
+    return out
+
+
+def path_length(cells: IntArray) -> float:
+    """The Euclidean length of the moves along (n, 2) ``cells``."""
+    if len(cells) < 2:
+        return 0.0
+    step = np.diff(cells, axis=0)
+    return float(np.hypot(step[:, 0], step[:, 1]).sum())
 
 
 @dataclass(frozen=True)
@@ -58,7 +83,7 @@ def checked_pairs(trajectory: Sequence[Cell] | IntArray, corner_cutting: bool) -
     Laid out as a (time, 3) table - the cell stood on, the x-side, the y-side - and read row by
     row where a pair exists: that is the report order, with no sort.
     """
-    pts = np.asarray(trajectory, dtype=np.int64).reshape(-1, 2)
+    pts = cells_array(trajectory)
     n = len(pts)
     times = np.arange(n, dtype=np.int64)
     if corner_cutting or n < 2:
@@ -219,7 +244,7 @@ def illegal_move(trajectory: Sequence[Cell], offsets: IntArray) -> int | None:
 
 
 def _member_verdict(
-    trajectory: Sequence[Cell], fields: IntArray | MemberFields, corner_cutting: bool
+    trajectory: Sequence[Cell] | IntArray, fields: IntArray | MemberFields, corner_cutting: bool
 ) -> tuple[list[Collision | None], int | None]:
     """Each member's first collision and the least margin, of one trajectory."""
     single = _single_field(fields)
@@ -232,7 +257,7 @@ def _member_verdict(
 
 
 def verify_members(
-    trajectory: Sequence[Cell], member_fields: Fields, corner_cutting: bool
+    trajectory: Sequence[Cell] | IntArray, member_fields: Fields, corner_cutting: bool
 ) -> Verified:
     """The verdict against every member's true world (SPEC section 10); one field is K = 1.
 

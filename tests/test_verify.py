@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
+import pytest
 from cases import cases
 from hypothesis import given
 from hypothesis import strategies as st
@@ -83,3 +85,27 @@ def test_hand_made_collisions() -> None:
     assert hit is not None and (hit.time, hit.cell) == (5, (0, 0))
     hit = first_collision([(2, 1), (3, 1)], field, True)  # off the grid counts as occupied
     assert hit is not None and hit.cell == (3, 1)
+
+
+@given(
+    cells=st.lists(st.tuples(st.integers(-9, 9), st.integers(-9, 9)), max_size=40),
+    block=st.integers(1, 7),
+)
+def test_cells_array_in_blocks_is_numpys_conversion(
+    cells: list[tuple[int, int]], block: int
+) -> None:
+    from caplan import verify as module
+
+    expected = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    previous, module._BLOCK = module._BLOCK, block
+    try:
+        got = module.cells_array(cells)
+    finally:
+        module._BLOCK = previous
+    assert got.dtype == np.int64 and np.array_equal(got, expected)
+    assert np.array_equal(module.cells_array(expected), expected)
+    # path_length: the sum of the moves' Euclidean lengths, one at a time in plain floats.
+    moves = itertools.pairwise(cells)
+    assert module.path_length(got) == pytest.approx(
+        sum(float(np.hypot(b[0] - a[0], b[1] - a[1])) for a, b in moves), abs=1e-9
+    )

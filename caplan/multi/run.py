@@ -32,7 +32,7 @@ from caplan.multi.space import Space, make_space
 from caplan.plugin import MultiPlannerPlugin, MultiSituation, plugin_call
 from caplan.result import AgentResult, Interval, Result, Stats, Status, Verified
 from caplan.scenario import Cell
-from caplan.verify import checked_pairs, verify_fleet
+from caplan.verify import cells_array, checked_pairs, path_length, verify_fleet
 from caplan.world import Fleet, World, learn_arrivals
 
 __all__ = ["FleetIntervalCallback", "first_hit", "fleet_status", "outcome_problem", "run_fleet"]
@@ -328,13 +328,11 @@ class _FleetRun:
         )
 
     def agent_result(self, agent: _Agent, verdict: Verified) -> AgentResult:
-        traj = np.asarray(agent.trajectory, dtype=np.float64)
-        length = float(np.hypot(*np.diff(traj, axis=0).T).sum()) if len(traj) > 1 else 0.0
         return AgentResult.model_construct(
             id=agent.id,
             status=agent.status or "time_limit",
             arrival_time=agent.arrival,
-            path_length=length,
+            path_length=path_length(cells_array(agent.trajectory)),
             trajectory=agent.trajectory,
             goal=agent.here if agent.status == "reached" else None,
             verified=verdict,
