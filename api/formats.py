@@ -17,6 +17,8 @@ from caplan.errors import ScenarioError
 from caplan.result import Result
 from caplan.scenario import Grid
 
+from .serialize import model_json
+
 __all__ = ["JSON", "available", "choose", "render", "result_json"]
 
 JSON = "json"
@@ -81,8 +83,9 @@ def choose(fmt: str | None, accept: str | None) -> str:
 
 
 def result_json(model: BaseModel) -> bytes:
-    """A model as JSON bytes straight from pydantic's serializer (no dict, no str, no copy)."""
-    return model.__pydantic_serializer__.to_json(model)
+    """A model as JSON bytes straight from pydantic's serializer (no dict, no str, no copy),
+    in pieces when it holds long lists (``api.serialize``)."""
+    return model_json(model)
 
 
 def render(result: Result, fmt: str, grid: Grid) -> tuple[bytes, str]:

@@ -25,8 +25,9 @@ __all__ = ["PlanningPool", "Service"]
 T = TypeVar("T")
 
 # How long after its deadline the service stops waiting for a job that is still queued or
-# running; the search itself stops at the deadline, so this is only a safety margin.
-_GRACE_S = 0.25
+# running; the search itself stops at the deadline, so this is only a safety margin. It was
+# 0.25 s: with a 4 MB plan holding the GIL now and then, TIMEOUT once came 1 s late in CI.
+_GRACE_S = 0.1
 
 
 class PlanningPool:

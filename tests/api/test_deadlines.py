@@ -5,7 +5,7 @@ limit) whose path winds 400 000 steps, planned with ``adaptive`` (which replans 
 more than the deadline), and one of 990 000 steps with ``exact_length`` (one search, about 4 s
 on our machine; if a faster machine finishes it in time the test says so instead of passing
 silently). Longer adaptive paths answer later (README, Robustness). The server
-runs with a 1 s deadline and two planning threads, so the deadline lands while the run is
+runs with a 2 s deadline and two planning threads, so the deadline lands while the run is
 still busy (searching, or turning a path of 10^5-10^6 cells into the result, both checked every
 few milliseconds). Timings are printed
 (``pytest -s``) and only the issue's bound is asserted: TIMEOUT within the deadline + 0.5 s,
