@@ -9,7 +9,10 @@ Each piece still comes from pydantic's serializer, so the bytes do not change.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import operator
+import types
+import typing
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from pydantic import BaseModel
@@ -33,25 +36,64 @@ def model_json(model: BaseModel) -> bytes:
 
 
 def _has_long_list(value: Any) -> bool:
-    """Whether ``value`` holds a list longer than ``BLOCK``, at any depth (a loop, not calls:
-    it runs on every answer)."""
+    """Whether ``value`` holds a list longer than ``BLOCK``, at any depth.
+
+    It runs on every answer, so it reads only the fields whose type can hold a list, and tests
+    exact types: pydantic's ``isinstance(x, BaseModel)`` costs 0.4-0.7 us when ``x`` is not a
+    model, as much as the rest of a step.
+    """
     stack = [value]
     while stack:
         item = stack.pop()
-        if isinstance(item, BaseModel):
-            stack.extend(item.__dict__.values())
-        elif isinstance(item, list):
+        kind = type(item)
+        if kind is list:
             if len(item) > BLOCK:
                 return True
-            # Lists are of one kind of item: only a list of models (or containers) is looked into.
-            if item and isinstance(item[0], _CONTAINERS):
+            # A list is of one kind of item: one of leaves (cells are tuples) is not looked into.
+            if item and type(item[0]) not in _LEAVES:
                 stack.extend(item)
-        elif isinstance(item, dict):
+        elif kind is dict:
             stack.extend(item.values())
+        elif kind not in _LEAVES:
+            read = _READERS[kind] if kind in _READERS else _reader_for(kind)
+            if read is not None:  # a model
+                stack.extend(read(item.__dict__))
     return False
 
 
-_CONTAINERS = (BaseModel, list, dict)
+_LEAVES = frozenset({int, float, str, bool, tuple, type(None)})
+
+
+_Reader = Callable[[dict[str, Any]], tuple[Any, ...]]
+_READERS: dict[type, _Reader | None] = {}
+
+
+def _reader_for(kind: type) -> _Reader | None:
+    """Reads, from a model's ``__dict__``, the fields whose declared type can hold a list (or
+    a model, or a dict); None for a type that is not a model (nothing in it is looked into)."""
+    if not issubclass(kind, BaseModel):
+        _READERS[kind] = None
+        return None
+    fields = kind.model_fields.items()
+    names = tuple(name for name, info in fields if _may_hold_list(info.annotation))
+    read: _Reader
+    if len(names) > 1:
+        read = operator.itemgetter(*names)  # a tuple of the values, in C
+    else:
+        read = lambda values: tuple(values[name] for name in names)  # noqa: E731
+    _READERS[kind] = read
+    return read
+
+
+def _may_hold_list(annotation: Any) -> bool:
+    if annotation in _LEAVES:
+        return False
+    origin = typing.get_origin(annotation)
+    if origin is typing.Literal:
+        return False
+    if origin in (tuple, typing.Union, types.UnionType):
+        return any(_may_hold_list(arg) for arg in typing.get_args(annotation) if arg is not ...)
+    return True  # lists, dicts, models, and anything not known to be a leaf
 
 
 def _model_pieces(model: BaseModel) -> Iterator[bytes]:
