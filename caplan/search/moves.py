@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -24,19 +25,41 @@ class Moves:
 
     @classmethod
     def from_offsets(cls, offsets: IntArray, *, corner_cutting: bool) -> Moves:
-        """Moves for ``offsets`` (n, 2); unit diagonals checked unless ``corner_cutting``."""
+        """Moves for ``offsets`` (n, 2); unit diagonals checked unless ``corner_cutting``.
+
+        The same offsets give the same (read-only) object, so what is worked out per ``Moves``
+        (the JPS corner rule, the padded grid's fit) is worked out once, not once per plan.
+        """
         offsets = np.asarray(offsets, dtype=np.int64).reshape(-1, 2)
+        key = (offsets.tobytes(), corner_cutting)
+        known = _MADE.get(key)
+        if known is not None:
+            return known
         unit_diagonal = (np.abs(offsets[:, 0]) == 1) & (np.abs(offsets[:, 1]) == 1)
-        return cls(
-            dx=np.ascontiguousarray(offsets[:, 0]),
-            dy=np.ascontiguousarray(offsets[:, 1]),
-            length=np.hypot(offsets[:, 0], offsets[:, 1]).astype(np.float64),
-            check_corners=unit_diagonal & (not corner_cutting),
+        moves = cls(
+            dx=_frozen(offsets[:, 0]),
+            dy=_frozen(offsets[:, 1]),
+            length=_frozen(np.hypot(offsets[:, 0], offsets[:, 1]).astype(np.float64)),
+            check_corners=_frozen(unit_diagonal & (not corner_cutting)),
         )
+        if len(_MADE) >= _MADE_MAX:
+            _MADE.clear()
+        _MADE[key] = moves
+        return moves
 
     @property
     def offsets(self) -> IntArray:
         return np.stack([self.dx, self.dy], axis=1)
+
+
+_MADE: dict[tuple[bytes, bool], Moves] = {}
+_MADE_MAX = 256  # distinct move sets remembered (a custom neighbourhood per request at worst)
+
+
+def _frozen(values: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    out = np.ascontiguousarray(values).copy()
+    out.setflags(write=False)
+    return out
 
 
 def moore_moves(corner_cutting: bool = False) -> Moves:
