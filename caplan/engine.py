@@ -27,7 +27,14 @@ from caplan.plugin import (
 from caplan.result import Interval, Result, Stats, Status
 from caplan.scenario import Cell
 from caplan.search import Moves, PaddedGrid, padded_grid
-from caplan.verify import SHORT_TRAJECTORY, cells_array, min_margin, path_length, verify_members
+from caplan.verify import (
+    CELLS_PER_CALL,
+    SHORT_TRAJECTORY,
+    cells_array,
+    min_margin,
+    path_length,
+    verify_members,
+)
 from caplan.world import World, learn_arrivals
 
 __all__ = ["IntervalCallback", "proposal_problem", "run", "situation_in"]
@@ -153,8 +160,8 @@ class _Run:
         event loop responsive.
         """
         out: list[Cell] = []
-        for i in range(0, len(path), 8192):
-            xs, ys = path[i : i + 8192].T.tolist()
+        for i in range(0, len(path), CELLS_PER_CALL):
+            xs, ys = path[i : i + CELLS_PER_CALL].T.tolist()
             out.extend(zip(xs, ys, strict=True))
             self._check_deadline()
         return out

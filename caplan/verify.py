@@ -23,6 +23,7 @@ from caplan.result import AgentConflict, Collision, Verified
 from caplan.scenario import Cell
 
 __all__ = [
+    "CELLS_PER_CALL",
     "SHORT_TRAJECTORY",
     "CheckedPairs",
     "Fields",
@@ -44,18 +45,19 @@ __all__ = [
 IntArray = npt.NDArray[np.int64]
 
 
-# Cells converted per numpy call: numpy holds the GIL through one conversion, and 10^6 cells at
-# once kept every other thread (the service's event loop) waiting for half a second.
-_BLOCK = 8192
+# Cells converted per numpy call, either way (see also ``caplan.engine``): numpy holds the GIL
+# through one conversion, and 10^6 cells at once kept every other thread (the service's event
+# loop) waiting for half a second.
+CELLS_PER_CALL = 8192
 
 
 def cells_array(cells: Sequence[Cell] | IntArray) -> IntArray:
-    """``cells`` as an (n, 2) int64 array, converted a block at a time (see ``_BLOCK``)."""
+    """``cells`` as an (n, 2) int64 array, converted ``CELLS_PER_CALL`` at a time."""
     if isinstance(cells, np.ndarray):
         return cells.astype(np.int64, copy=False).reshape(-1, 2)
     out = np.empty((len(cells), 2), dtype=np.int64)
-    for i in range(0, len(cells), _BLOCK):
-        out[i : i + _BLOCK] = cells[i : i + _BLOCK]
+    for i in range(0, len(cells), CELLS_PER_CALL):
+        out[i : i + CELLS_PER_CALL] = cells[i : i + CELLS_PER_CALL]
     return out
 
 

@@ -97,11 +97,11 @@ def test_cells_array_in_blocks_is_numpys_conversion(
     from caplan import verify as module
 
     expected = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-    previous, module._BLOCK = module._BLOCK, block
+    previous, module.CELLS_PER_CALL = module.CELLS_PER_CALL, block
     try:
         got = module.cells_array(cells)
     finally:
-        module._BLOCK = previous
+        module.CELLS_PER_CALL = previous
     assert got.dtype == np.int64 and np.array_equal(got, expected)
     assert np.array_equal(module.cells_array(expected), expected)
     # path_length: the sum of the moves' Euclidean lengths, one at a time in plain floats.
