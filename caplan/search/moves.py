@@ -57,7 +57,7 @@ _MADE_MAX = 256  # distinct move sets remembered (a custom neighbourhood per req
 
 
 def _frozen(values: npt.NDArray[Any]) -> npt.NDArray[Any]:
-    out = np.ascontiguousarray(values).copy()
+    out = np.array(values, order="C")  # a copy: nobody else holds it
     out.setflags(write=False)
     return out
 
