@@ -99,22 +99,18 @@ def _may_hold_list(annotation: Any) -> bool:
 def _model_pieces(model: BaseModel) -> Iterator[bytes]:
     serializer = model.__pydantic_serializer__
     yield b"{"
-    first = True
+    comma = b""
     for name in type(model).model_fields:
         value = getattr(model, name)
         if _has_long_list(value):
-            pieces: Iterator[bytes] = _value_pieces(value)
-            key = to_json(name) + b":"  # model_dump_json writes field names, not aliases
+            yield comma + to_json(name) + b":"  # model_dump_json writes names, not aliases
+            yield from _value_pieces(value)
         else:
             member = serializer.to_json(model, include={name})[1:-1]  # b'"name":value'
             if not member:  # a field the model excludes
                 continue
-            pieces, key = iter((member,)), b""
-        if not first:
-            yield b","
-        first = False
-        yield key
-        yield from pieces
+            yield comma + member
+        comma = b","
     yield b"}"
 
 
